@@ -1,0 +1,11 @@
+// Registration of the subcommands of the evtraj program, one file per stage (cmd_<stage>.cc).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace evtraj::app {
+
+// Each adds its subcommand to `app`; the callback runs the stage and throws evtraj::Error on
+// bad input (reported by main with exit code 1).
+
+}  // namespace evtraj::app

@@ -1,0 +1,30 @@
+// evtraj: the simulation-backed dataset generator and benchmark for event-camera trajectory
+// prediction. One subcommand per stage of the pipeline.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "app/commands.h"
+#include "evtraj/core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "evtraj: simulate bouncing-ball throws, emulate an ATIS event camera, track, sample,\n"
+      "train a seq2seq LSTM and benchmark sampling strategies (Monforte et al. 2020)."};
+  app.set_version_flag("--version", "evtraj " EVTRAJ_VERSION);
+  app.require_subcommand(1);
+  app.get_formatter()->column_width(40);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const evtraj::Error& e) {
+    std::fprintf(stderr, "evtraj: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "evtraj: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,36 @@
+# evtraj::core — the bottom of the module graph: events and event files, trajectories, tracker,
+# samplers, windows, the LSTM and metrics. Depends on no other evtraj module, no Bullet, no GL.
+
+# Common foundations.
+set(EVTRAJ_CORE_BASE_SOURCES
+  src/atomic_file.cc
+  src/event.cc
+  src/hash.cc
+  src/progress.cc
+  src/track.cc
+)
+
+# Event files: .dat, EVT 2.0/3.0 .raw, text (emulator + recorded-data issues).
+set(EVTRAJ_CORE_IO_SOURCES
+)
+
+# Tracker, samplers, windows, rates (tracker/sampler issue).
+set(EVTRAJ_CORE_TRACK_SOURCES
+)
+
+# Seq2seq LSTM, training, inference, metrics (LSTM issue).
+set(EVTRAJ_CORE_LSTM_SOURCES
+)
+
+add_library(evtraj_core
+  ${EVTRAJ_CORE_BASE_SOURCES}
+  ${EVTRAJ_CORE_IO_SOURCES}
+  ${EVTRAJ_CORE_TRACK_SOURCES}
+  ${EVTRAJ_CORE_LSTM_SOURCES}
+)
+add_library(evtraj::core ALIAS evtraj_core)
+target_include_directories(evtraj_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(evtraj_core PUBLIC cxx_std_20)
+target_link_libraries(evtraj_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE evtraj_warnings)

@@ -1,0 +1,117 @@
+// The parsed, immutable description of a scene (scenes/*.json): camera, table, floor, balls,
+// lighting, throw distribution and physics settings. Like MuJoCo's mjModel it never changes
+// once loaded; simulation state lives elsewhere.
+//
+// Frames: world is right-handed with z up, gravity along -z, the floor at z = 0. The camera frame
+// is OpenCV's: x right, y down, z forward (optical axis). Poses are named T_a_b (b in a).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace evtraj::scene {
+
+// Pinhole camera with optional Brown-Conrady distortion, at the sensor's resolution.
+struct CameraModel {
+  int width_px = 304;
+  int height_px = 240;
+  double fx_px = 0, fy_px = 0, cx_px = 0, cy_px = 0;
+  // k1, k2, p1, p2, k3 (OpenCV order); all zero = no distortion.
+  std::array<double, 5> distortion{0, 0, 0, 0, 0};
+  // Camera pose in the world (camera-to-world transform).
+  Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
+};
+
+// Surface appearance for the renderers: linear albedo in [0, 1] and an optional checker pattern
+// (checker_size_m > 0) alternating between albedo and albedo * checker_contrast.
+struct Appearance {
+  double albedo = 0.5;
+  double checker_size_m = 0.0;
+  double checker_contrast = 1.0;
+};
+
+struct Table {
+  // Full extents of the box (x, y, z), metres; centre of the top face at `top_center_m`.
+  Eigen::Vector3d size_m{1.2, 0.8, 0.75};
+  Eigen::Vector3d top_center_m{0, 0, 0.75};
+  double restitution = 0.8;
+  double friction = 0.3;
+  Appearance appearance;
+};
+
+struct Floor {
+  double restitution = 0.5;
+  double friction = 0.5;
+  Appearance appearance;
+};
+
+struct Ball {
+  double radius_m = 0.03;
+  double mass_kg = 0.0027;
+  double restitution = 0.9;
+  double friction = 0.3;
+  double rolling_friction = 0.0;
+  double spinning_friction = 0.0;
+  Appearance appearance;
+};
+
+// Lambertian lighting: ambient + one directional light (direction the light travels, world).
+struct Lighting {
+  double ambient = 0.3;
+  double directional_intensity = 0.7;
+  Eigen::Vector3d direction{0.3, 0.2, -1.0};
+  // Scale from shaded albedo to linear luminance (arbitrary units, e.g. lux-like).
+  double exposure = 100.0;
+};
+
+// Closed interval per component, uniform sampling.
+struct Range3 {
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();
+};
+
+// Distribution of throws: initial position, linear velocity and angular velocity of each ball.
+struct ThrowDistribution {
+  Range3 position_m;
+  Range3 velocity_mps;
+  Range3 spin_radps;
+  // Accepted bounce counts on the table inside the field of view (paper: 2 or 3).
+  int min_bounces = 2;
+  int max_bounces = 3;
+  // Redraws allowed per trajectory before giving up with an error.
+  int max_attempts = 200;
+};
+
+struct Physics {
+  double gravity_mps2 = 9.81;
+  // Fixed physics step in microseconds (1 kHz default) and Bullet substeps per step.
+  int64_t step_us = 1000;
+  int substeps = 1;
+  // A trajectory ends when the ball leaves the table or the view, or at this time limit.
+  int64_t max_duration_us = 3'000'000;
+};
+
+struct SceneModel {
+  std::string name;
+  CameraModel camera;
+  Table table;
+  Floor floor;
+  std::vector<Ball> balls;
+  Lighting lighting;
+  ThrowDistribution throw_distribution;
+  Physics physics;
+  // Hash of the canonical JSON content (manifests refuse a DIR made from another scene).
+  std::string content_hash;
+};
+
+// Loads and validates a scene file. Throws evtraj::Error naming the file, the JSON path (e.g.
+// /balls/0/radius_m), the value found and what was expected, for: malformed JSON, unknown key,
+// missing key, wrong type, non-finite or out-of-range value.
+SceneModel LoadScene(const std::filesystem::path& path);
+// Same, from JSON text; `source` names it in errors.
+SceneModel ParseScene(const std::string& json_text, const std::string& source);
+
+}  // namespace evtraj::scene

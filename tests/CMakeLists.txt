@@ -1,0 +1,37 @@
+# Tests mirror modules: tests/<module>/<file>_test.cc, one executable each, built by evtraj_test().
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# evtraj_test(<module>/<name> LIBS ...): builds tests/<module>/<name>_test.cc, registers its cases
+# with ctest (label = module), and runs them from the source dir so relative paths to
+# tests/data/ and ../shared/ work.
+function(evtraj_test path)
+  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
+  string(REPLACE "/" "_" target "${path}_test")
+  add_executable(${target} ${path}_test.cc)
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main evtraj_warnings)
+  target_compile_definitions(${target} PRIVATE
+    EVTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EVTRAJ_SHARED_DIR="${EVTRAJ_SHARED_DIR}")
+  get_filename_component(module "${path}" DIRECTORY)
+  gtest_discover_tests(${target} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    PROPERTIES LABELS "${module};${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# core: foundations
+evtraj_test(core/rng LIBS evtraj::core)
+evtraj_test(core/event LIBS evtraj::core)
+evtraj_test(core/track LIBS evtraj::core)
+evtraj_test(core/atomic_file LIBS evtraj::core)
+
+# core: event files
+
+# core: tracker, samplers, windows
+
+# core: LSTM
+
+# sim: scenes, camera, simulator
+evtraj_test(sim/camera LIBS evtraj::scene)
+
+# emulator
+
+# bench / end to end
