@@ -6,6 +6,7 @@ set(EVTRAJ_CORE_BASE_SOURCES
   src/atomic_file.cc
   src/event.cc
   src/hash.cc
+  src/metrics.cc
   src/progress.cc
   src/track.cc
 )
