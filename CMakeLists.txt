@@ -6,6 +6,9 @@ option(EVTRAJ_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer
 option(EVTRAJ_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EVTRAJ_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
 option(EVTRAJ_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+# The LSTM and pixel model are vectorised by Eigen/the compiler; -march=native lets them use the
+# machine's AVX2/AVX-512. Turn off to build binaries for another machine.
+option(EVTRAJ_NATIVE "Optimise for the build machine (-march=native)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -19,6 +22,9 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 # Warnings for our own targets only (third-party headers are included as SYSTEM by their targets).
 add_library(evtraj_warnings INTERFACE)
 target_compile_options(evtraj_warnings INTERFACE -Wall -Wextra)
+if(EVTRAJ_NATIVE)
+  add_compile_options(-march=native)
+endif()
 if(EVTRAJ_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
