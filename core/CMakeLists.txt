@@ -17,6 +17,11 @@ set(EVTRAJ_CORE_IO_SOURCES
 
 # Tracker, samplers, windows, rates (tracker/sampler issue).
 set(EVTRAJ_CORE_TRACK_SOURCES
+  src/rates.cc
+  src/recorded.cc
+  src/sampler.cc
+  src/tracker.cc
+  src/windows.cc
 )
 
 # Seq2seq LSTM, training, inference, metrics (LSTM issue).
