@@ -13,6 +13,13 @@ set(EVTRAJ_CORE_BASE_SOURCES
 
 # Event files: .dat, EVT 2.0/3.0 .raw, text (emulator + recorded-data issues).
 set(EVTRAJ_CORE_IO_SOURCES
+  src/io/chunked_file.cc
+  src/io/dat.cc
+  src/io/decoder.cc
+  src/io/event_file.cc
+  src/io/evt2.cc
+  src/io/evt3.cc
+  src/io/text.cc
 )
 
 # Tracker, samplers, windows, rates (tracker/sampler issue).
