@@ -8,4 +8,7 @@ namespace evtraj::app {
 // Each adds its subcommand to `app`; the callback runs the stage and throws evtraj::Error on
 // bad input (reported by main with exit code 1).
 
+// `evtraj simulate` (cmd_simulate.cc): Bullet throws to a directory of ground-truth CSVs.
+void AddSimulateCommand(CLI::App& app);
+
 }  // namespace evtraj::app

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
       "train a seq2seq LSTM and benchmark sampling strategies (Monforte et al. 2020)."};
   app.set_version_flag("--version", "evtraj " EVTRAJ_VERSION);
   app.require_subcommand(1);
+  evtraj::app::AddSimulateCommand(app);
   app.get_formatter()->column_width(40);
 
   try {

@@ -1,0 +1,295 @@
+// SimulateDataset: a thread pool over this shard's trajectory indices, atomic files, resume and
+// the manifest.
+#include "evtraj/sim/dataset.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "evtraj/core/atomic_file.h"
+#include "evtraj/core/error.h"
+#include "evtraj/core/progress.h"
+#include "evtraj/scene/scene.h"
+#include "evtraj/sim/simulator.h"
+#include "json_fields.h"
+
+namespace evtraj::sim {
+
+namespace {
+namespace fs = std::filesystem;
+using scene::detail::Fields;
+
+constexpr const char* kManifestFormat = "evtraj-sim-manifest";
+constexpr int kManifestVersion = 1;
+
+// Everything the manifest records besides the per-trajectory entries.
+struct ManifestHeader {
+  std::string scene_hash;
+  std::string scene_name;
+  uint64_t seed = 0;
+  int64_t count = 0;
+  int shard_index = 0;
+  int shard_count = 1;
+  int64_t step_us = 0;
+  int substeps = 1;
+};
+
+// A file under its final name was renamed there whole; a trailing newline guards against files
+// truncated by other tools.
+bool IsCompleteFile(const fs::path& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec || size == 0) return false;
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return false;
+  std::fseek(f, -1, SEEK_END);
+  const int last = std::fgetc(f);
+  std::fclose(f);
+  return last == '\n';
+}
+
+nlohmann::ordered_json InfoToJson(const TrajectoryInfo& t) {
+  nlohmann::ordered_json j;
+  j["index"] = t.index;
+  j["file"] = t.file;
+  j["seed"] = t.seed;
+  j["redraws"] = t.redraws;
+  j["bounces_in_view"] = t.bounces_in_view;
+  j["duration_in_view_us"] = t.duration_in_view_us;
+  j["mean_speed_pxps"] = t.mean_speed_pxps;
+  j["rows"] = t.rows;
+  return j;
+}
+
+TrajectoryInfo InfoFromJson(Fields f) {
+  TrajectoryInfo t;
+  t.index = f.Integer("index", 0, INT64_MAX, "trajectory index");
+  t.file = f.String("file", "trajectory file name");
+  t.seed = f.Unsigned("seed", "seed of the accepted throw");
+  t.redraws = static_cast<int>(f.Integer("redraws", 0, INT32_MAX, "rejected throws"));
+  for (int64_t b : f.IntegerArray("bounces_in_view", 0, INT32_MAX, "table bounces per ball"))
+    t.bounces_in_view.push_back(static_cast<int>(b));
+  t.duration_in_view_us = f.Integer("duration_in_view_us", 0, INT64_MAX, "microseconds");
+  t.mean_speed_pxps = f.Number("mean_speed_pxps", scene::detail::AtLeast(0), "pixels/second");
+  t.rows = f.Integer("rows", 0, INT64_MAX, "CSV data rows");
+  f.Finish();
+  return t;
+}
+
+void WriteManifest(const fs::path& path, const ManifestHeader& h,
+                   const std::map<int64_t, TrajectoryInfo>& entries) {
+  nlohmann::ordered_json j;
+  j["format"] = kManifestFormat;
+  j["format_version"] = kManifestVersion;
+  j["program_version"] = EVTRAJ_VERSION;
+  j["scene_name"] = h.scene_name;
+  j["scene_hash"] = h.scene_hash;
+  j["global_seed"] = h.seed;
+  j["count"] = h.count;
+  j["shard"] = {{"index", h.shard_index}, {"count", h.shard_count}};
+  j["step_us"] = h.step_us;
+  j["substeps"] = h.substeps;
+  int64_t rejections = 0;
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const auto& [index, info] : entries) {
+    rejections += info.redraws;
+    list.push_back(InfoToJson(info));
+  }
+  int64_t listed = 0;
+  for (int64_t i = 0; i < h.count; ++i) listed += entries.count(i);
+  j["complete"] = listed == h.count;
+  j["total_rejections"] = rejections;
+  j["trajectories"] = std::move(list);
+  WriteFileAtomic(path, j.dump(2) + "\n");
+}
+
+// Reads an existing manifest, refusing one from another scene or seed; returns its entries.
+std::map<int64_t, TrajectoryInfo> ReadManifest(const fs::path& path, const ManifestHeader& h) {
+  const std::string source = path.string();
+  const nlohmann::json root = scene::detail::ParseJsonText(ReadFile(path), source);
+  EVTRAJ_CHECK(root.is_object() && root.value("format", "") == kManifestFormat, source,
+               ": not an evtraj simulate manifest (expected \"format\": \"", kManifestFormat,
+               "\")");
+  Fields f(root, "", source);
+  const std::string hash = f.String("scene_hash", "scene content hash");
+  const uint64_t seed = f.Unsigned("global_seed", "global seed");
+  EVTRAJ_CHECK(hash == h.scene_hash && seed == h.seed, path.parent_path().string(),
+               ": this directory holds a dataset of scene hash ", hash, " with seed ", seed,
+               ", but this run has scene '", h.scene_name, "' hash ", h.scene_hash, " with seed ",
+               h.seed, "; use another --out directory or delete this one");
+  std::map<int64_t, TrajectoryInfo> entries;
+  for (Fields& e : f.Objects("trajectories", 0)) {
+    TrajectoryInfo info = InfoFromJson(std::move(e));
+    entries[info.index] = std::move(info);
+  }
+  return entries;
+}
+}  // namespace
+
+void DatasetOptions::Validate() const {
+  EVTRAJ_CHECK(!out_dir.empty(), "simulate: the output directory is empty; expected a path");
+  EVTRAJ_CHECK(count >= 1 && count <= 100'000'000, "simulate: count = ", count,
+               ", expected 1..100000000 trajectories");
+  EVTRAJ_CHECK(shard_count >= 1, "simulate: shard count = ", shard_count, ", expected >= 1");
+  EVTRAJ_CHECK(shard_index >= 0 && shard_index < shard_count, "simulate: shard ", shard_index,
+               "/", shard_count, ", expected an index in 0..", shard_count - 1);
+  EVTRAJ_CHECK(threads >= 1 && threads <= 1024, "simulate: threads = ", threads,
+               ", expected 1..1024");
+}
+
+std::string TrajectoryFileName(int64_t index) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "trajectory_%06lld.csv", static_cast<long long>(index));
+  return buf;
+}
+
+TrajectoryInfo DescribeTrajectory(const scene::GroundTruth& truth) {
+  TrajectoryInfo info;
+  const size_t nb = static_cast<size_t>(std::max(truth.num_balls, 1));
+  info.rows = static_cast<int64_t>(truth.rows.size());
+  info.bounces_in_view.assign(nb, 0);
+  double duration_sum_us = 0, speed_sum = 0;
+  for (size_t b = 0; b < nb; ++b) {
+    int64_t first = -1, last = -1;
+    double path_px = 0;
+    const scene::BallState* prev = nullptr;
+    for (size_t r = b; r < truth.rows.size(); r += nb) {
+      const scene::BallState& s = truth.rows[r];
+      if (s.in_view) {
+        if (first < 0) first = s.t_us;
+        last = s.t_us;
+        if (prev != nullptr && prev->in_view)
+          path_px += std::hypot(s.u_px - prev->u_px, s.v_px - prev->v_px);
+        if (s.contact == scene::Contact::kTable) ++info.bounces_in_view[b];
+      }
+      prev = &s;
+    }
+    const double duration_us = first < 0 ? 0.0 : static_cast<double>(last - first);
+    duration_sum_us += duration_us;
+    if (duration_us > 0) speed_sum += path_px / (duration_us * 1e-6);
+  }
+  info.duration_in_view_us = std::llround(duration_sum_us / nb);
+  info.mean_speed_pxps = speed_sum / nb;
+  return info;
+}
+
+DatasetSummary SimulateDataset(const DatasetOptions& options) {
+  options.Validate();
+  const auto start = std::chrono::steady_clock::now();
+  const std::string scene_text = ReadFile(options.scene_path);
+  const scene::SceneModel scene = scene::ParseScene(scene_text, options.scene_path.string());
+  const fs::path dir = options.out_dir;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  EVTRAJ_CHECK(!ec && fs::is_directory(dir), dir.string(), ": cannot create the output directory",
+               ec ? ": " + ec.message() : "");
+
+  ManifestHeader header{scene.content_hash, scene.name, options.seed, options.count,
+                        options.shard_index, options.shard_count, scene.physics.step_us,
+                        scene.physics.substeps};
+  const fs::path manifest_path = dir / "manifest.json";
+  std::map<int64_t, TrajectoryInfo> entries;
+  if (fs::exists(manifest_path)) {
+    entries = ReadManifest(manifest_path, header);
+  } else {
+    // The manifest is written before any trajectory: trajectories without one are foreign.
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      EVTRAJ_CHECK(!(name.starts_with("trajectory_") && name.ends_with(".csv")), dir.string(),
+                   ": holds ", name, " but no manifest.json, so its scene and seed are unknown; "
+                   "use another --out directory or delete this one");
+    }
+  }
+  if (!fs::exists(dir / "scene.json")) WriteFileAtomic(dir / "scene.json", scene_text);
+  WriteManifest(manifest_path, header, entries);
+
+  std::vector<int64_t> indices;
+  for (int64_t i = options.shard_index; i < options.count; i += options.shard_count)
+    indices.push_back(i);
+  std::vector<TrajectoryInfo> results(indices.size());
+  std::vector<char> written(indices.size(), 0);
+
+  Progress progress("simulate", static_cast<int64_t>(indices.size()), "traj", options.quiet);
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::mutex error_mutex;
+  size_t error_slot = SIZE_MAX;
+  std::exception_ptr error;
+  auto worker = [&]() {
+    while (!failed.load()) {
+      const size_t j = next.fetch_add(1);
+      if (j >= indices.size()) return;
+      const int64_t i = indices[j];
+      try {
+        const fs::path path = dir / TrajectoryFileName(i);
+        const bool complete = IsCompleteFile(path);
+        const auto known = entries.find(i);
+        if (complete && known != entries.end()) {
+          results[j] = known->second;
+        } else {
+          // A complete file without figures is re-simulated in memory (not rewritten).
+          Trajectory t = SimulateTrajectory(scene, options.seed, i);
+          if (!complete) {
+            scene::WriteGroundTruth(path, t.result.truth);
+            written[j] = 1;
+          }
+          TrajectoryInfo info = DescribeTrajectory(t.result.truth);
+          info.index = i;
+          info.file = path.filename().string();
+          info.seed = t.seed;
+          info.redraws = t.redraws;
+          results[j] = std::move(info);
+        }
+      } catch (...) {
+        // Keep the error of the lowest index, so the message does not depend on threads.
+        std::lock_guard lock(error_mutex);
+        if (j < error_slot) {
+          error_slot = j;
+          error = std::current_exception();
+        }
+        failed = true;
+      }
+      progress.Advance();
+    }
+  };
+  std::vector<std::thread> pool;
+  const int threads = std::min<int>(options.threads, static_cast<int>(indices.size()));
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  progress.Finish();
+
+  DatasetSummary summary;
+  summary.trajectories = static_cast<int64_t>(indices.size());
+  double duration_us = 0, bounces = 0, speed = 0;
+  for (size_t j = 0; j < indices.size(); ++j) {
+    const TrajectoryInfo& info = results[j];
+    entries[info.index] = info;
+    summary.written += written[j];
+    summary.rejections += info.redraws;
+    duration_us += static_cast<double>(info.duration_in_view_us);
+    double b = 0;
+    for (int n : info.bounces_in_view) b += n;
+    bounces += info.bounces_in_view.empty() ? 0 : b / info.bounces_in_view.size();
+    speed += info.mean_speed_pxps;
+  }
+  summary.skipped = summary.trajectories - summary.written;
+  const double n = static_cast<double>(std::max<int64_t>(summary.trajectories, 1));
+  summary.mean_duration_in_view_s = duration_us * 1e-6 / n;
+  summary.mean_bounces_in_view = bounces / n;
+  summary.mean_speed_pxps = speed / n;
+  WriteManifest(manifest_path, header, entries);
+  summary.items = std::move(results);
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace evtraj::sim

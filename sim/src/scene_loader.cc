@@ -1,0 +1,169 @@
+// LoadScene / ParseScene: scenes/*.json to SceneModel, validating every field (scenes/README.md
+// documents them).
+#include <cmath>
+#include <limits>
+
+#include "evtraj/core/atomic_file.h"
+#include "evtraj/core/error.h"
+#include "evtraj/core/hash.h"
+#include "evtraj/scene/camera.h"
+#include "evtraj/scene/scene.h"
+#include "json_fields.h"
+
+namespace evtraj::scene {
+
+namespace {
+using detail::AnyFinite;
+using detail::AtLeast;
+using detail::Between;
+using detail::Fields;
+using detail::Positive;
+
+// Bullet clamps combined friction at 10; larger values mean nothing.
+constexpr double kMaxFriction = 10.0;
+
+Appearance ReadAppearance(Fields f) {
+  Appearance a;
+  a.albedo = f.Number("albedo", Between(0, 1), "linear albedo");
+  a.checker_size_m = f.Number("checker_size_m", AtLeast(0), "checker square size, metres, 0 = none");
+  a.checker_contrast =
+      f.Number("checker_contrast", Between(0, 1), "dark-square albedo / albedo");
+  f.Finish();
+  return a;
+}
+
+CameraModel ReadCamera(Fields f) {
+  CameraModel c;
+  c.width_px = static_cast<int>(f.Integer("width_px", 1, 16384, "image width, pixels"));
+  c.height_px = static_cast<int>(f.Integer("height_px", 1, 16384, "image height, pixels"));
+  c.fx_px = f.Number("fx_px", Positive(), "focal length along x, pixels");
+  c.fy_px = f.Number("fy_px", Positive(), "focal length along y, pixels");
+  c.cx_px = f.Number("cx_px", AnyFinite(), "principal point x, pixels");
+  c.cy_px = f.Number("cy_px", AnyFinite(), "principal point y, pixels");
+  if (f.Has("distortion")) {
+    const auto d = f.Numbers("distortion", 5, AnyFinite(), "k1, k2, p1, p2, k3");
+    for (size_t i = 0; i < 5; ++i) c.distortion[i] = d[i];
+  }
+  const Eigen::Vector3d eye = f.Vector3("eye_m", AnyFinite(), "camera centre, world, metres");
+  const Eigen::Vector3d target =
+      f.Vector3("target_m", AnyFinite(), "point on the optical axis, world, metres");
+  EVTRAJ_CHECK((target - eye).norm() > 1e-6, f.source(), ": ", f.PathOf("target_m"),
+               ": equals eye_m; expected a point the camera looks at, away from the eye");
+  c.T_world_camera = LookAt(eye, target);
+  f.Finish();
+  return c;
+}
+
+Table ReadTable(Fields f) {
+  Table t;
+  t.size_m = f.Vector3("size_m", Positive(), "box extents x, y, z, metres");
+  t.top_center_m = f.Vector3("top_center_m", AnyFinite(), "centre of the top face, metres");
+  EVTRAJ_CHECK(t.top_center_m.z() - t.size_m.z() >= -1e-9, f.source(), ": ",
+               f.PathOf("size_m"), "/2: found height ", t.size_m.z(), " m with the top at z = ",
+               t.top_center_m.z(), " m, expected the box to stand on the floor or above it");
+  t.restitution = f.Number("restitution", Between(0, 1), "coefficient of restitution");
+  t.friction = f.Number("friction", Between(0, kMaxFriction), "Coulomb friction coefficient");
+  t.appearance = ReadAppearance(f.Object("appearance"));
+  f.Finish();
+  return t;
+}
+
+Floor ReadFloor(Fields f) {
+  Floor fl;
+  fl.restitution = f.Number("restitution", Between(0, 1), "coefficient of restitution");
+  fl.friction = f.Number("friction", Between(0, kMaxFriction), "Coulomb friction coefficient");
+  fl.appearance = ReadAppearance(f.Object("appearance"));
+  f.Finish();
+  return fl;
+}
+
+Ball ReadBall(Fields f) {
+  Ball b;
+  b.radius_m = f.Number("radius_m", {0, 1, true, false}, "ball radius, metres");
+  b.mass_kg = f.Number("mass_kg", {0, 100, true, false}, "ball mass, kilograms");
+  b.restitution = f.Number("restitution", Between(0, 1), "coefficient of restitution");
+  b.friction = f.Number("friction", Between(0, kMaxFriction), "Coulomb friction coefficient");
+  b.rolling_friction =
+      f.Number("rolling_friction", Between(0, kMaxFriction), "rolling friction coefficient");
+  b.spinning_friction =
+      f.Number("spinning_friction", Between(0, kMaxFriction), "spinning friction coefficient");
+  b.appearance = ReadAppearance(f.Object("appearance"));
+  f.Finish();
+  return b;
+}
+
+Lighting ReadLighting(Fields f) {
+  Lighting l;
+  l.ambient = f.Number("ambient", Between(0, 1), "ambient light fraction");
+  l.directional_intensity =
+      f.Number("directional_intensity", AtLeast(0), "directional light intensity");
+  l.direction = f.Vector3("direction", AnyFinite(), "direction the light travels, world");
+  EVTRAJ_CHECK(l.direction.norm() > 1e-9, f.source(), ": ", f.PathOf("direction"),
+               ": found a zero vector, expected a non-zero direction");
+  l.exposure = f.Number("exposure", Positive(), "luminance per unit of shaded albedo");
+  f.Finish();
+  return l;
+}
+
+Range3 ReadRange(Fields f, const std::string& what) {
+  Range3 r;
+  r.min = f.Vector3("min", AnyFinite(), "lower bound of " + what);
+  r.max = f.Vector3("max", AnyFinite(), "upper bound of " + what);
+  for (int i = 0; i < 3; ++i) {
+    EVTRAJ_CHECK(r.min[i] <= r.max[i], f.source(), ": ", f.PathOf("min"), "/", i, ": found ",
+                 r.min[i], " > max ", r.max[i], ", expected min <= max");
+  }
+  f.Finish();
+  return r;
+}
+
+ThrowDistribution ReadThrow(Fields f) {
+  ThrowDistribution t;
+  t.position_m = ReadRange(f.Object("position_m"), "the start position, metres");
+  t.velocity_mps = ReadRange(f.Object("velocity_mps"), "the start velocity, m/s");
+  t.spin_radps = ReadRange(f.Object("spin_radps"), "the start angular velocity, rad/s");
+  t.min_bounces =
+      static_cast<int>(f.Integer("min_bounces", 0, 1000, "fewest accepted table bounces in view"));
+  t.max_bounces = static_cast<int>(
+      f.Integer("max_bounces", t.min_bounces, 1000, "most accepted table bounces, >= min_bounces"));
+  t.max_attempts = static_cast<int>(
+      f.Integer("max_attempts", 1, 1'000'000, "throws drawn per trajectory before giving up"));
+  f.Finish();
+  return t;
+}
+
+Physics ReadPhysics(Fields f) {
+  Physics p;
+  p.gravity_mps2 = f.Number("gravity_mps2", Between(0, 100), "gravity along -z, m/s^2");
+  p.step_us = f.Integer("step_us", 1, 100'000, "fixed physics step, microseconds");
+  p.substeps = static_cast<int>(f.Integer("substeps", 1, 1000, "Bullet substeps per step"));
+  p.max_duration_us = f.Integer("max_duration_us", p.step_us, 3'600'000'000LL,
+                                "time limit of a trajectory, microseconds, >= step_us");
+  f.Finish();
+  return p;
+}
+}  // namespace
+
+SceneModel ParseScene(const std::string& json_text, const std::string& source) {
+  const nlohmann::json root = detail::ParseJsonText(json_text, source);
+  Fields f(root, "", source);
+  SceneModel scene;
+  scene.name = f.String("name", "scene name");
+  scene.camera = ReadCamera(f.Object("camera"));
+  scene.table = ReadTable(f.Object("table"));
+  scene.floor = ReadFloor(f.Object("floor"));
+  for (Fields& ball : f.Objects("balls", 1)) scene.balls.push_back(ReadBall(std::move(ball)));
+  scene.lighting = ReadLighting(f.Object("lighting"));
+  scene.throw_distribution = ReadThrow(f.Object("throw_distribution"));
+  scene.physics = ReadPhysics(f.Object("physics"));
+  f.Finish();
+  // Canonical dump: sorted keys, no whitespace, so formatting does not change the hash.
+  scene.content_hash = ContentHash(root.dump());
+  return scene;
+}
+
+SceneModel LoadScene(const std::filesystem::path& path) {
+  return ParseScene(ReadFile(path), path.string());
+}
+
+}  // namespace evtraj::scene

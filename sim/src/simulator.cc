@@ -1,0 +1,271 @@
+// The Bullet world of a scene and the recording of one throw. Bullet is private to this file.
+#include "evtraj/sim/simulator.h"
+
+#include <btBulletDynamicsCommon.h>
+
+#include <memory>
+
+#include "evtraj/core/error.h"
+#include "evtraj/scene/camera.h"
+
+namespace evtraj::sim {
+
+namespace {
+using scene::BallState;
+using scene::Contact;
+using scene::SceneModel;
+
+// User indices of the static bodies; balls use their index (>= 0).
+constexpr int kTableId = -1;
+constexpr int kFloorId = -2;
+
+btVector3 ToBt(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+Eigen::Vector3d FromBt(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+
+// A fresh Bullet world: floor plane, table box and balls, built from the scene and a throw.
+class BulletWorld {
+ public:
+  BulletWorld(const SceneModel& scene, const ThrowState& throw_state)
+      : config_(SmallPools()),
+        dispatcher_(&config_),
+        world_(&dispatcher_, &broadphase_, &solver_, &config_),
+        floor_shape_(btVector3(0, 0, 1), 0),
+        table_shape_(ToBt(scene.table.size_m / 2)) {
+    world_.setGravity(btVector3(0, 0, -scene.physics.gravity_mps2));
+
+    floor_ = MakeStatic(&floor_shape_, btVector3(0, 0, 0), scene.floor.restitution,
+                        scene.floor.friction, kFloorId);
+    const Eigen::Vector3d table_centre =
+        scene.table.top_center_m - Eigen::Vector3d(0, 0, scene.table.size_m.z() / 2);
+    table_ = MakeStatic(&table_shape_, ToBt(table_centre), scene.table.restitution,
+                        scene.table.friction, kTableId);
+
+    for (size_t i = 0; i < scene.balls.size(); ++i) {
+      const scene::Ball& b = scene.balls[i];
+      const BallThrow& t = throw_state[i];
+      ball_shapes_.push_back(std::make_unique<btSphereShape>(b.radius_m));
+      btVector3 inertia(0, 0, 0);
+      ball_shapes_.back()->calculateLocalInertia(b.mass_kg, inertia);
+      btRigidBody::btRigidBodyConstructionInfo info(b.mass_kg, nullptr, ball_shapes_.back().get(),
+                                                    inertia);
+      info.m_startWorldTransform.setIdentity();
+      info.m_startWorldTransform.setOrigin(ToBt(t.position_m));
+      info.m_restitution = b.restitution;
+      info.m_friction = b.friction;
+      info.m_rollingFriction = b.rolling_friction;
+      info.m_spinningFriction = b.spinning_friction;
+      info.m_linearDamping = 0;
+      info.m_angularDamping = 0;
+      auto body = std::make_unique<btRigidBody>(info);
+      body->setLinearVelocity(ToBt(t.velocity_mps));
+      body->setAngularVelocity(ToBt(t.spin_radps));
+      body->setActivationState(DISABLE_DEACTIVATION);
+      // Continuous collision only matters if the ball moves more than its radius in one step.
+      body->setCcdMotionThreshold(b.radius_m);
+      body->setCcdSweptSphereRadius(0.9 * b.radius_m);
+      body->setUserIndex(static_cast<int>(i));
+      world_.addRigidBody(body.get());
+      balls_.push_back(std::move(body));
+    }
+    touching_table_.assign(balls_.size(), false);
+    touching_floor_.assign(balls_.size(), false);
+  }
+
+  ~BulletWorld() {
+    for (auto& b : balls_) world_.removeRigidBody(b.get());
+    world_.removeRigidBody(table_.get());
+    world_.removeRigidBody(floor_.get());
+  }
+
+  BulletWorld(const BulletWorld&) = delete;
+  BulletWorld& operator=(const BulletWorld&) = delete;
+
+  // Advances one physics step of `substeps` equal fixed substeps; notes which balls the solver
+  // pushed against the table or floor during it.
+  void Step(double step_s, int substeps) {
+    std::fill(touching_table_.begin(), touching_table_.end(), false);
+    std::fill(touching_floor_.begin(), touching_floor_.end(), false);
+    for (int s = 0; s < substeps; ++s) {
+      // maxSubSteps = 0: exactly one internal step of the given length, no interpolation.
+      world_.stepSimulation(step_s / substeps, 0);
+      NoteContacts();
+    }
+  }
+
+  const btRigidBody& ball(size_t i) const { return *balls_[i]; }
+  bool touching_table(size_t i) const { return touching_table_[i]; }
+  bool touching_floor(size_t i) const { return touching_floor_[i]; }
+
+ private:
+  static btDefaultCollisionConstructionInfo SmallPools() {
+    // A handful of bodies: small pools keep world construction cheap.
+    btDefaultCollisionConstructionInfo info;
+    info.m_defaultMaxPersistentManifoldPoolSize = 64;
+    info.m_defaultMaxCollisionAlgorithmPoolSize = 64;
+    return info;
+  }
+
+  std::unique_ptr<btRigidBody> MakeStatic(btCollisionShape* shape, const btVector3& origin,
+                                          double restitution, double friction, int id) {
+    btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, shape);
+    info.m_startWorldTransform.setIdentity();
+    info.m_startWorldTransform.setOrigin(origin);
+    info.m_restitution = restitution;
+    info.m_friction = friction;
+    auto body = std::make_unique<btRigidBody>(info);
+    body->setUserIndex(id);
+    world_.addRigidBody(body.get());
+    return body;
+  }
+
+  // A ball touches a surface when the solver applied a normal impulse at one of their contact
+  // points (speculative points within the margin carry none).
+  void NoteContacts() {
+    const int n = dispatcher_.getNumManifolds();
+    for (int m = 0; m < n; ++m) {
+      const btPersistentManifold* manifold = dispatcher_.getManifoldByIndexInternal(m);
+      int a = manifold->getBody0()->getUserIndex();
+      int b = manifold->getBody1()->getUserIndex();
+      if (a < 0) std::swap(a, b);
+      if (a < 0 || b >= 0) continue;  // static-static or ball-ball
+      bool pushed = false;
+      for (int c = 0; c < manifold->getNumContacts(); ++c)
+        pushed |= manifold->getContactPoint(c).getAppliedImpulse() > 0;
+      if (!pushed) continue;
+      if (b == kTableId) touching_table_[static_cast<size_t>(a)] = true;
+      if (b == kFloorId) touching_floor_[static_cast<size_t>(a)] = true;
+    }
+  }
+
+  btDefaultCollisionConfiguration config_;
+  btCollisionDispatcher dispatcher_;
+  btDbvtBroadphase broadphase_;
+  btSequentialImpulseConstraintSolver solver_;
+  btDiscreteDynamicsWorld world_;
+  btStaticPlaneShape floor_shape_;
+  btBoxShape table_shape_;
+  std::vector<std::unique_ptr<btSphereShape>> ball_shapes_;
+  std::unique_ptr<btRigidBody> floor_;
+  std::unique_ptr<btRigidBody> table_;
+  std::vector<std::unique_ptr<btRigidBody>> balls_;
+  std::vector<bool> touching_table_;
+  std::vector<bool> touching_floor_;
+};
+
+// Per-ball bookkeeping of the stop rules and contact edges.
+struct BallTrack {
+  bool was_above_table = false;
+  bool was_in_view = false;
+  bool done = false;
+  bool prev_table = false;
+  bool prev_floor = false;
+};
+}  // namespace
+
+ThrowState DrawThrow(const SceneModel& scene, Rng& rng) {
+  const scene::ThrowDistribution& d = scene.throw_distribution;
+  auto draw = [&rng](const scene::Range3& r) {
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) v[i] = rng.Uniform(r.min[i], r.max[i]);
+    return v;
+  };
+  ThrowState out(scene.balls.size());
+  for (BallThrow& b : out) {
+    b.position_m = draw(d.position_m);
+    b.velocity_mps = draw(d.velocity_mps);
+    b.spin_radps = draw(d.spin_radps);
+  }
+  return out;
+}
+
+SimulatedThrow SimulateThrow(const SceneModel& scene, const ThrowState& throw_state,
+                             const StopRules& rules) {
+  EVTRAJ_CHECK(throw_state.size() == scene.balls.size(), "SimulateThrow: throw has ",
+               throw_state.size(), " balls, expected the scene's ", scene.balls.size());
+  const size_t nb = scene.balls.size();
+  BulletWorld world(scene, throw_state);
+  const auto& table = scene.table;
+  const double top_z = table.top_center_m.z();
+  const Eigen::Vector2d half = table.size_m.head<2>() / 2;
+
+  SimulatedThrow out;
+  out.truth.num_balls = static_cast<int>(nb);
+  out.table_bounces.assign(nb, 0);
+  out.table_bounces_in_view.assign(nb, 0);
+  const int64_t step_us = scene.physics.step_us;
+  const int64_t max_steps = scene.physics.max_duration_us / step_us;
+  out.truth.rows.reserve(static_cast<size_t>(std::min<int64_t>(max_steps + 1, 4096)) * nb);
+  std::vector<BallTrack> tracks(nb);
+
+  for (int64_t step = 0;; ++step) {
+    if (step > 0) world.Step(static_cast<double>(step_us) * 1e-6, scene.physics.substeps);
+    bool all_done = true;
+    for (size_t i = 0; i < nb; ++i) {
+      const btRigidBody& body = world.ball(i);
+      const btTransform& T = body.getWorldTransform();
+      const btQuaternion q = T.getRotation();
+      BallState s;
+      s.t_us = step * step_us;
+      s.ball = static_cast<int>(i);
+      s.position_m = FromBt(T.getOrigin());
+      s.velocity_mps = FromBt(body.getLinearVelocity());
+      s.orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+      const scene::Projection p = scene::Project(scene.camera, s.position_m);
+      s.u_px = p.u_px;
+      s.v_px = p.v_px;
+      s.in_view = p.in_view;
+      s.radius_px = scene::ApparentRadiusPx(scene.camera, s.position_m, scene.balls[i].radius_m);
+
+      // contacts begin on the step after one without the solver pushing
+      BallTrack& tr = tracks[i];
+      const bool on_table = world.touching_table(i), on_floor = world.touching_floor(i);
+      if (on_table && !tr.prev_table) {
+        s.contact = Contact::kTable;
+        ++out.table_bounces[i];
+        if (s.in_view) ++out.table_bounces_in_view[i];
+      } else if (on_floor && !tr.prev_floor) {
+        s.contact = Contact::kFloor;
+      }
+      tr.prev_table = on_table;
+      tr.prev_floor = on_floor;
+
+      // stop rules
+      const Eigen::Vector2d d = s.position_m.head<2>() - table.top_center_m.head<2>();
+      const bool over_table = std::abs(d.x()) <= half.x() && std::abs(d.y()) <= half.y();
+      if (over_table && s.position_m.z() >= top_z) tr.was_above_table = true;
+      if (rules.off_table &&
+          ((tr.was_above_table && !over_table) || s.position_m.z() < top_z))
+        tr.done = true;
+      if (rules.out_of_view && tr.was_in_view && !s.in_view) tr.done = true;
+      if (s.in_view) tr.was_in_view = true;
+      all_done = all_done && tr.done;
+      out.truth.rows.push_back(s);
+    }
+    if (all_done || step >= max_steps) break;
+  }
+  return out;
+}
+
+bool IsAccepted(const SceneModel& scene, const SimulatedThrow& result) {
+  const auto& d = scene.throw_distribution;
+  for (int n : result.table_bounces_in_view)
+    if (n < d.min_bounces || n > d.max_bounces) return false;
+  return true;
+}
+
+Trajectory SimulateTrajectory(const SceneModel& scene, uint64_t global_seed, int64_t index) {
+  const int max_attempts = scene.throw_distribution.max_attempts;
+  for (int k = 0; k < max_attempts; ++k) {
+    const uint64_t seed = DeriveSeed(global_seed, static_cast<uint64_t>(index),
+                                     static_cast<uint64_t>(k));
+    Rng rng(seed);
+    SimulatedThrow result = SimulateThrow(scene, DrawThrow(scene, rng));
+    if (IsAccepted(scene, result)) return {std::move(result), seed, k};
+  }
+  Fail("trajectory ", index, " (seed ", global_seed, "): none of ", max_attempts,
+       " throws bounced ", scene.throw_distribution.min_bounces, "-",
+       scene.throw_distribution.max_bounces,
+       " times on the table in view; widen /throw_distribution or raise max_attempts");
+}
+
+}  // namespace evtraj::sim
