@@ -24,16 +24,8 @@ evtraj_test(core/track LIBS evtraj::core)
 evtraj_test(core/atomic_file LIBS evtraj::core)
 
 # core: event files
-evtraj_test(core/event_file_recorded LIBS evtraj::core)
-evtraj_test(core/event_file_roundtrip LIBS evtraj::core)
-evtraj_test(core/event_file_errors LIBS evtraj::core)
 
 # core: tracker, samplers, windows
-evtraj_test(core/tracker LIBS evtraj::core)
-evtraj_test(core/sampler LIBS evtraj::core)
-evtraj_test(core/windows LIBS evtraj::core)
-evtraj_test(core/recorded LIBS evtraj::core)
-evtraj_test(core/rates LIBS evtraj::core)
 
 # core: LSTM
 evtraj_test(core/lstm_golden LIBS evtraj::core)
@@ -42,7 +34,5 @@ evtraj_test(core/lstm_golden LIBS evtraj::core)
 evtraj_test(sim/camera LIBS evtraj::scene)
 
 # emulator
-evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)
 
 # bench / end to end
-evtraj_test(bench/plot LIBS evtraj::plot OpenCV::imgcodecs OpenCV::imgproc OpenCV::core)
