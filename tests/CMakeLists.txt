@@ -34,5 +34,6 @@ evtraj_test(core/lstm_golden LIBS evtraj::core)
 evtraj_test(sim/camera LIBS evtraj::scene)
 
 # emulator
+evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)
 
 # bench / end to end
