@@ -26,6 +26,11 @@ evtraj_test(core/atomic_file LIBS evtraj::core)
 # core: event files
 
 # core: tracker, samplers, windows
+evtraj_test(core/tracker LIBS evtraj::core)
+evtraj_test(core/sampler LIBS evtraj::core)
+evtraj_test(core/windows LIBS evtraj::core)
+evtraj_test(core/recorded LIBS evtraj::core)
+evtraj_test(core/rates LIBS evtraj::core)
 
 # core: LSTM
 evtraj_test(core/lstm_golden LIBS evtraj::core)
