@@ -24,6 +24,9 @@ evtraj_test(core/track LIBS evtraj::core)
 evtraj_test(core/atomic_file LIBS evtraj::core)
 
 # core: event files
+evtraj_test(core/event_file_recorded LIBS evtraj::core)
+evtraj_test(core/event_file_roundtrip LIBS evtraj::core)
+evtraj_test(core/event_file_errors LIBS evtraj::core)
 
 # core: tracker, samplers, windows
 evtraj_test(core/tracker LIBS evtraj::core)

@@ -47,9 +47,6 @@ PropheseeHeader ReadPropheseeHeader(ChunkedFile& file) {
   while (true) {
     const size_t avail = file.Fill(2);
     if (avail < 2 || file.data()[0] != '%' || file.data()[1] != ' ') break;
-    EVTRAJ_CHECK(file.offset() - start < kMaxHeaderBytes, file.name(), ": header longer than ",
-                 kMaxHeaderBytes, " bytes at byte offset ", file.offset(),
-                 ", expected the '% ' header lines to end");
     // a header line must end within one chunk
     const size_t limit = file.Fill(file.chunk_bytes());
     const auto* begin = reinterpret_cast<const char*>(file.data());
@@ -61,6 +58,9 @@ PropheseeHeader ReadPropheseeHeader(ChunkedFile& file) {
     const std::string_view line = Trim(std::string_view(begin + 2, length - 2));
     file.Consume(nl ? length + 1 : length);
     ++header.lines;
+    EVTRAJ_CHECK(file.offset() - start <= kMaxHeaderBytes, file.name(), ": header longer than ",
+                 kMaxHeaderBytes, " bytes at byte offset ", file.offset(),
+                 ", expected the '% ' header lines to end");
     const size_t space = line.find(' ');
     const std::string key(line.substr(0, space));
     const std::string_view value =
