@@ -9,6 +9,20 @@ target_link_libraries(evtraj PRIVATE evtraj::sim)
 target_compile_definitions(evtraj PRIVATE EVTRAJ_VERSION="${PROJECT_VERSION}"
   EVTRAJ_DEFAULT_SHARED_DIR="${EVTRAJ_SHARED_DIR}")
 
+# plots: PNG line plots and the space-time trajectory plot (OpenCV drawing, kept private).
+add_library(evtraj_plot
+  plot/src/canvas.cc
+  plot/src/line_plot.cc
+  plot/src/ticks.cc
+  plot/src/trajectory_plot.cc
+)
+add_library(evtraj::plot ALIAS evtraj_plot)
+target_include_directories(evtraj_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plot/include)
+target_compile_features(evtraj_plot PUBLIC cxx_std_20)
+target_link_libraries(evtraj_plot
+  PUBLIC evtraj::core
+  PRIVATE OpenCV::core OpenCV::imgproc OpenCV::imgcodecs evtraj_warnings)
+
 if(EVTRAJ_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()

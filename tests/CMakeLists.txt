@@ -45,3 +45,4 @@ evtraj_test(sim/camera LIBS evtraj::scene)
 evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)
 
 # bench / end to end
+evtraj_test(bench/plot LIBS evtraj::plot OpenCV::imgcodecs OpenCV::imgproc OpenCV::core)
