@@ -12,3 +12,17 @@ target_compile_features(evtraj_pixel_model PUBLIC cxx_std_20)
 target_link_libraries(evtraj_pixel_model
   PUBLIC evtraj::core
   PRIVATE Threads::Threads evtraj_warnings)
+
+# evtraj::render — the OSMesa off-screen renderer and the analytic (ray-cast) renderer.
+# OSMesa stays private to this target.
+add_library(evtraj_render
+  src/analytic_renderer.cc
+  src/osmesa_renderer.cc
+  src/renderer.cc
+)
+add_library(evtraj::render ALIAS evtraj_render)
+target_include_directories(evtraj_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(evtraj_render PUBLIC cxx_std_20)
+target_link_libraries(evtraj_render
+  PUBLIC evtraj::scene
+  PRIVATE PkgConfig::OSMesa evtraj_warnings)

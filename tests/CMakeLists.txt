@@ -43,6 +43,7 @@ evtraj_test(sim/camera LIBS evtraj::scene)
 
 # emulator
 evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)
+evtraj_test(emulator/renderer LIBS evtraj::render)
 
 # bench / end to end
 evtraj_test(bench/plot LIBS evtraj::plot OpenCV::imgcodecs OpenCV::imgproc OpenCV::core)

@@ -1,0 +1,44 @@
+// The shading rules both renderers share (renderer.h), in one place.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+
+#include "evtraj/scene/scene.h"
+
+namespace evtraj::emulator {
+
+// Albedo factor of a checker pattern at surface coordinates (u, v), metres: 1 on even cells,
+// checker_contrast on odd ones; 1 everywhere without a pattern.
+inline double CheckerFactor(const scene::Appearance& a, double u, double v) {
+  if (a.checker_size_m <= 0) return 1.0;
+  const long cell =
+      static_cast<long>(std::floor(u / a.checker_size_m)) + static_cast<long>(std::floor(v / a.checker_size_m));
+  return (cell & 1) ? a.checker_contrast : 1.0;
+}
+
+// Unit vector from a surface towards the light.
+inline Eigen::Vector3d ToLight(const scene::Lighting& lighting) {
+  return -lighting.direction.normalized();
+}
+
+// Table box corners.
+inline Eigen::Vector3d TableMin(const scene::Table& t) {
+  return {t.top_center_m.x() - 0.5 * t.size_m.x(), t.top_center_m.y() - 0.5 * t.size_m.y(),
+          t.top_center_m.z() - t.size_m.z()};
+}
+inline Eigen::Vector3d TableMax(const scene::Table& t) {
+  return {t.top_center_m.x() + 0.5 * t.size_m.x(), t.top_center_m.y() + 0.5 * t.size_m.y(),
+          t.top_center_m.z()};
+}
+
+// True when the ray p + s * to_light (s > 0) meets the ball (centre c, radius r).
+inline bool InBallShadow(const Eigen::Vector3f& p, const Eigen::Vector3f& c, float r,
+                         const Eigen::Vector3f& to_light) {
+  const Eigen::Vector3f w = c - p;
+  const float along = w.dot(to_light);
+  if (along <= 0) return false;
+  return w.squaredNorm() - along * along < r * r;
+}
+
+}  // namespace evtraj::emulator

@@ -1,0 +1,156 @@
+#include "evtraj/emulator/renderer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "evtraj/core/error.h"
+#include "evtraj/emulator/analytic_renderer.h"
+#include "evtraj/emulator/osmesa_renderer.h"
+#include "test_scene.h"
+
+namespace evtraj::emulator {
+namespace {
+
+using testing::BallAt;
+using testing::TableScene;
+
+std::vector<float> RenderWith(Renderer& r, const scene::SceneSnapshot& snap) {
+  std::vector<float> out(static_cast<size_t>(r.width()) * r.height());
+  r.Render(snap, out);
+  return out;
+}
+
+float At(const std::vector<float>& img, const scene::CameraModel& cam, double u, double v) {
+  return img[static_cast<size_t>(std::lround(v)) * cam.width_px + std::lround(u)];
+}
+
+TEST(AnalyticRendererTest, BallDiscHasTheProjectedAreaAndCentre) {
+  auto s = TableScene();
+  s.lighting.directional_intensity = 0;  // shadows vanish: only the ball changes pixels
+  AnalyticRenderer r(s);
+  const auto empty = RenderWith(r, BallAt({0, 0, -5}));  // under the floor: invisible
+  for (const Eigen::Vector3d& c : {Eigen::Vector3d(0.1, 0.05, 0.85), Eigen::Vector3d(-0.3, 0.2, 0.9)}) {
+    const auto img = RenderWith(r, BallAt(c));
+    double n = 0, su = 0, sv = 0;
+    for (int v = 0; v < s.camera.height_px; ++v)
+      for (int u = 0; u < s.camera.width_px; ++u)
+        if (img[v * s.camera.width_px + u] != empty[v * s.camera.width_px + u]) {
+          ++n;
+          su += u;
+          sv += v;
+        }
+    const auto proj = scene::Project(s.camera, c);
+    const double radius = scene::ApparentRadiusPx(s.camera, c, s.balls[0].radius_m);
+    EXPECT_NEAR(n, M_PI * radius * radius, 0.12 * M_PI * radius * radius);
+    EXPECT_NEAR(su / n, proj.u_px, 0.3);
+    EXPECT_NEAR(sv / n, proj.v_px, 0.3);
+    // the ball's luminance: exposure * albedo * ambient
+    EXPECT_FLOAT_EQ(At(img, s.camera, proj.u_px, proj.v_px), 100 * 0.9 * 0.3);
+  }
+}
+
+TEST(AnalyticRendererTest, TableCheckerAndLambertShadingMatchHandComputedValues) {
+  const auto s = TableScene();
+  AnalyticRenderer r(s);
+  const auto img = RenderWith(r, BallAt({0, 0, -5}));
+  const Eigen::Vector3d l = -s.lighting.direction.normalized();
+  const double lit = s.lighting.ambient + s.lighting.directional_intensity * l.z();
+  // centres of table cells (0.05 m) around the middle of the table
+  for (int i = -4; i <= 4; ++i) {
+    for (int j = -3; j <= 3; ++j) {
+      const Eigen::Vector3d p((i + 0.5) * 0.05, (j + 0.5) * 0.05, 0.75);
+      const double checker = ((i + j) & 1) ? 0.5 : 1.0;
+      const auto proj = scene::Project(s.camera, p);
+      ASSERT_TRUE(proj.in_view);
+      EXPECT_NEAR(At(img, s.camera, proj.u_px, proj.v_px), 100 * 0.6 * checker * lit, 1e-3)
+          << i << "," << j;
+    }
+  }
+}
+
+TEST(AnalyticRendererTest, BallShadowFallsWhereTheLightRayMeetsTheBall) {
+  auto s = TableScene();
+  s.lighting.direction = {0, 0, -1};  // straight down: the shadow is the disc under the ball
+  AnalyticRenderer r(s);
+  const Eigen::Vector3d c(0.11, 0.12, 0.95);
+  const auto img = RenderWith(r, BallAt(c));
+  // under the ball: table cell (2, 2), checker 1; beside it (x = 0.155): cell (3, 2), checker 0.5
+  const auto under = scene::Project(s.camera, Eigen::Vector3d(c.x(), c.y(), 0.75));
+  const auto beside = scene::Project(s.camera, Eigen::Vector3d(c.x() + 0.045, c.y(), 0.75));
+  EXPECT_NEAR(At(img, s.camera, under.u_px, under.v_px), 100 * 0.6 * 1.0 * 0.3, 1e-3);
+  EXPECT_NEAR(At(img, s.camera, beside.u_px, beside.v_px), 100 * 0.6 * 0.5 * 1.0, 1e-3);
+  // without the ball the point under it is lit
+  const auto no_ball = RenderWith(r, BallAt({0, 0, -5}));
+  EXPECT_NEAR(At(no_ball, s.camera, under.u_px, under.v_px), 100 * 0.6 * 1.0, 1e-3);
+}
+
+TEST(OsmesaRendererTest, ProjectionMatrixMapsPixelCentresToWindowCentres) {
+  const auto s = TableScene();
+  const auto m = OsmesaRenderer::ProjectionMatrix(s.camera, 0.01, 100);
+  Eigen::Matrix4d p = Eigen::Map<const Eigen::Matrix4d>(m.data());
+  Eigen::Matrix4d view = Eigen::Matrix4d::Identity();
+  view.row(1) *= -1;
+  view.row(2) *= -1;
+  view = view * s.camera.T_world_camera.inverse().matrix();
+  for (const Eigen::Vector3d& w : {Eigen::Vector3d(0.1, 0.05, 0.85), Eigen::Vector3d(-0.5, 0.3, 0.75),
+                                  Eigen::Vector3d(0.4, -0.2, 0.0)}) {
+    const Eigen::Vector4d clip = p * view * w.homogeneous();
+    const double x_win = (clip.x() / clip.w() + 1) * 0.5 * s.camera.width_px;
+    const double y_win = (clip.y() / clip.w() + 1) * 0.5 * s.camera.height_px;
+    const auto proj = scene::Project(s.camera, w);
+    EXPECT_NEAR(x_win, proj.u_px + 0.5, 1e-9);
+    EXPECT_NEAR(y_win, s.camera.height_px - (proj.v_px + 0.5), 1e-9);
+    EXPECT_GT(clip.w(), 0);
+  }
+}
+
+// The OSMesa renderer against the analytic oracle. Tolerance: the mean absolute difference is
+// below 0.5% of the exposure, and fewer than 1.5% of the pixels differ by more than 1% of the
+// exposure (edges: silhouettes of the tessellated ball, shadow outlines, checker borders
+// sampled on either side).
+TEST(OsmesaRendererTest, AgreesWithTheAnalyticRenderer) {
+  const auto s = TableScene();
+  AnalyticRenderer analytic(s);
+  OsmesaRenderer osmesa(s);
+  for (const Eigen::Vector3d& c : {Eigen::Vector3d(0.1, 0.05, 0.85), Eigen::Vector3d(-0.3, 0.2, 0.95),
+                                  Eigen::Vector3d(0.25, -0.1, 0.78), Eigen::Vector3d(0.7, 0.1, 0.3)}) {
+    const auto a = RenderWith(analytic, BallAt(c));
+    const auto o = RenderWith(osmesa, BallAt(c));
+    double sum = 0;
+    int differing = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      const double d = std::abs(a[i] - o[i]);
+      sum += d;
+      if (d > 1.0) ++differing;
+    }
+    const double mean = sum / a.size();
+    const double fraction = static_cast<double>(differing) / a.size();
+    std::printf("osmesa vs analytic, ball at (%.2f, %.2f, %.2f): mean |diff| %.4f, %.3f%% of pixels differ > 1\n",
+                c.x(), c.y(), c.z(), mean, 100 * fraction);
+    EXPECT_LT(mean, 0.5) << "ball at " << c.transpose();
+    EXPECT_LT(fraction, 0.015) << "ball at " << c.transpose();
+    // and the ball is really drawn by both
+    const auto proj = scene::Project(s.camera, c);
+    EXPECT_NEAR(At(o, s.camera, proj.u_px, proj.v_px), At(a, s.camera, proj.u_px, proj.v_px), 1.0);
+  }
+}
+
+TEST(RendererTest, BadInputIsAnError) {
+  auto s = TableScene();
+  AnalyticRenderer r(s);
+  std::vector<float> small(10);
+  EXPECT_THROW(r.Render(BallAt({0, 0, 1}), small), Error);
+  std::vector<float> ok(304 * 240);
+  scene::SceneSnapshot two = BallAt({0, 0, 1});
+  two.balls.push_back(two.balls[0]);
+  EXPECT_THROW(r.Render(two, ok), Error);
+  EXPECT_THROW(ParseRendererName("vulkan"), Error);
+  s.camera.distortion[0] = 0.1;
+  EXPECT_THROW(OsmesaRenderer{s}, Error);
+}
+
+}  // namespace
+}  // namespace evtraj::emulator
