@@ -4,6 +4,7 @@
 # Common foundations.
 set(EVTRAJ_CORE_BASE_SOURCES
   src/atomic_file.cc
+  src/baselines.cc
   src/event.cc
   src/hash.cc
   src/metrics.cc

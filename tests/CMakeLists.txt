@@ -22,6 +22,8 @@ evtraj_test(core/rng LIBS evtraj::core)
 evtraj_test(core/event LIBS evtraj::core)
 evtraj_test(core/track LIBS evtraj::core)
 evtraj_test(core/atomic_file LIBS evtraj::core)
+evtraj_test(core/metrics LIBS evtraj::core)
+evtraj_test(core/baselines LIBS evtraj::core)
 
 # core: event files
 evtraj_test(core/event_file_recorded LIBS evtraj::core)
