@@ -42,6 +42,10 @@ evtraj_test(core/lstm_golden LIBS evtraj::core)
 
 # sim: scenes, camera, simulator
 evtraj_test(sim/camera LIBS evtraj::scene)
+evtraj_test(sim/scene_loader LIBS evtraj::scene)
+evtraj_test(sim/ground_truth LIBS evtraj::scene)
+evtraj_test(sim/simulator LIBS evtraj::sim)
+evtraj_test(sim/dataset LIBS evtraj::sim)
 
 # emulator
 evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)

@@ -32,6 +32,11 @@ class BulletWorld {
         floor_shape_(btVector3(0, 0, 1), 0),
         table_shape_(ToBt(scene.table.size_m / 2)) {
     world_.setGravity(btVector3(0, 0, -scene.physics.gravity_mps2));
+    // Resolve penetration by split impulse (a pseudo-velocity that moves the ball out without
+    // changing its velocity) at every depth. Bullet's default only splits below 4 cm and
+    // otherwise adds erp * depth / dt of real velocity, which made bounces ~5% too lively.
+    world_.getSolverInfo().m_splitImpulse = 1;
+    world_.getSolverInfo().m_splitImpulsePenetrationThreshold = 0;
 
     floor_ = MakeStatic(&floor_shape_, btVector3(0, 0, 0), scene.floor.restitution,
                         scene.floor.friction, kFloorId);
@@ -64,6 +69,7 @@ class BulletWorld {
       body->setCcdMotionThreshold(b.radius_m);
       body->setCcdSweptSphereRadius(0.9 * b.radius_m);
       body->setUserIndex(static_cast<int>(i));
+      NoSpeculativeContacts(body.get());
       world_.addRigidBody(body.get());
       balls_.push_back(std::move(body));
     }
@@ -105,6 +111,11 @@ class BulletWorld {
     return info;
   }
 
+  // The solver acts on contact points up to this distance. Bullet's default (any distance
+  // within the margin) applies restitution while the ball is still in the air, which returned
+  // e * v - gap / dt instead of e * v; 0 resolves actual contacts only.
+  static void NoSpeculativeContacts(btRigidBody* body) { body->setContactProcessingThreshold(0); }
+
   std::unique_ptr<btRigidBody> MakeStatic(btCollisionShape* shape, const btVector3& origin,
                                           double restitution, double friction, int id) {
     btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, shape);
@@ -114,6 +125,7 @@ class BulletWorld {
     info.m_friction = friction;
     auto body = std::make_unique<btRigidBody>(info);
     body->setUserIndex(id);
+    NoSpeculativeContacts(body.get());
     world_.addRigidBody(body.get());
     return body;
   }
