@@ -2,6 +2,7 @@
 add_executable(evtraj
   app/main.cc
   app/cmd_simulate.cc
+  app/cmd_info.cc
 )
 target_include_directories(evtraj PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(evtraj PRIVATE evtraj::core CLI11::CLI11 evtraj_warnings)
@@ -25,6 +26,10 @@ target_link_libraries(evtraj_plot
 
 if(EVTRAJ_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
+  # event files: events/s written and read per format
+  add_executable(evtraj_bench_io micro/event_file_benchmark.cc)
+  target_link_libraries(evtraj_bench_io PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
+  target_compile_definitions(evtraj_bench_io PRIVATE EVTRAJ_SHARED_DIR="${EVTRAJ_SHARED_DIR}")
   # sim: default-scene trajectories simulated per second, one thread
   add_executable(evtraj_bench_sim micro/sim_benchmark.cc)
   target_link_libraries(evtraj_bench_sim PRIVATE evtraj::sim benchmark::benchmark evtraj_warnings)

@@ -29,6 +29,10 @@ evtraj_test(core/baselines LIBS evtraj::core)
 evtraj_test(core/event_file_recorded LIBS evtraj::core)
 evtraj_test(core/event_file_roundtrip LIBS evtraj::core)
 evtraj_test(core/event_file_errors LIBS evtraj::core)
+# libFuzzer targets for the event-file readers (scripts/fuzz.sh).
+if(EVTRAJ_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 
 # core: tracker, samplers, windows
 evtraj_test(core/tracker LIBS evtraj::core)

@@ -11,4 +11,7 @@ namespace evtraj::app {
 // `evtraj simulate` (cmd_simulate.cc): Bullet throws to a directory of ground-truth CSVs.
 void AddSimulateCommand(CLI::App& app);
 
+// `evtraj info FILE [--json]` (cmd_info.cc): counts and ranges of an event file.
+void AddInfoCommand(CLI::App& app);
+
 }  // namespace evtraj::app

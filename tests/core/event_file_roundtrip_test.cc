@@ -89,6 +89,12 @@ TEST(EventFileRoundTrip, DatRefusesGapsItCouldNotUnwrap) {
   events.Push({int64_t{1} << 31, 1, 1, 1});
   EXPECT_THROW(WriteEvents(dir / "gap.dat", events, EventFormat::kDat), Error);
   EXPECT_FALSE(std::filesystem::exists(dir / "gap.dat"));
+  // a first event late in the first 2^32 us is fine: there is no earlier event to wrap from
+  EventPacket late(10, 10);
+  late.Push({(int64_t{1} << 32) - 5, 1, 1, 1});
+  late.Push({(int64_t{1} << 32) + 5, 2, 2, 0});
+  WriteEvents(dir / "late.dat", late, EventFormat::kDat);
+  ExpectSame(ReadEvents(dir / "late.dat"), late, "late");
 }
 
 TEST(EventFileRoundTrip, EmptyPacketKeepsItsSensorSize) {

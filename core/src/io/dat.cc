@@ -73,10 +73,12 @@ class DatEncoder : public Encoder {
                      " us: .dat stores 32-bit timestamps, so a first event at or beyond 2^32 us "
                      "cannot be read back; shift the times to start near 0");
         started_ = true;
+      } else {
+        EVTRAJ_CHECK(e.t_us - last_t_us_ < int64_t{kDatWrapThreshold}, name, ": events at t=",
+                     last_t_us_, " and ", e.t_us,
+                     " us are 2^31 us or more apart: the .dat 32-bit time wrap would be "
+                     "ambiguous");
       }
-      EVTRAJ_CHECK(e.t_us - last_t_us_ < int64_t{kDatWrapThreshold}, name, ": events at t=",
-                   last_t_us_, " and ", e.t_us,
-                   " us are 2^31 us or more apart: the .dat 32-bit time wrap would be ambiguous");
       last_t_us_ = e.t_us;
       StoreLe32(static_cast<uint32_t>(e.t_us & 0xFFFFFFFF), p);
       StoreLe32(uint32_t{e.x} | (uint32_t{e.y} << 14) | (uint32_t{e.polarity != 0} << 28), p + 4);

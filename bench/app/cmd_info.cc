@@ -1,0 +1,89 @@
+// `evtraj info FILE`: format, sensor size, event count, time and pixel ranges and ON/OFF counts
+// of an event file (like Metavision's file-info tool), in one streaming pass.
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "app/commands.h"
+#include "evtraj/core/error.h"
+#include "evtraj/core/event_file.h"
+
+namespace evtraj::app {
+
+namespace {
+
+struct InfoArgs {
+  std::string file;
+  bool json = false;
+  int width = 0;
+  int height = 0;
+  std::string format;
+};
+
+void RunInfo(const InfoArgs& args) {
+  ReadOptions options;
+  options.width = args.width;
+  options.height = args.height;
+  if (!args.format.empty()) options.format = ParseFormatName(args.format);
+  const EventFileSummary s = SummarizeEventFile(args.file, options);
+  const bool any = s.count > 0;
+  if (args.json) {
+    nlohmann::ordered_json j;
+    j["format"] = FormatName(s.info.format);
+    j["width"] = s.info.width;
+    j["height"] = s.info.height;
+    j["count"] = s.count;
+    // ranges of an empty file are null
+    const auto or_null = [any](auto v) { return any ? nlohmann::ordered_json(v) : nullptr; };
+    j["t_first_us"] = or_null(s.t_first_us);
+    j["t_last_us"] = or_null(s.t_last_us);
+    j["x_min"] = or_null(s.x_min);
+    j["x_max"] = or_null(s.x_max);
+    j["y_min"] = or_null(s.y_min);
+    j["y_max"] = or_null(s.y_max);
+    j["on"] = s.on;
+    j["off"] = s.off;
+    std::printf("%s\n", j.dump().c_str());
+    return;
+  }
+  std::printf("file     %s\n", args.file.c_str());
+  std::printf("format   %s (events from byte %llu)\n", FormatName(s.info.format).c_str(),
+              static_cast<unsigned long long>(s.info.data_offset));
+  std::printf("sensor   %dx%d (%s)\n", s.info.width, s.info.height, s.info.size_source.c_str());
+  std::printf("events   %llu (ON %llu, OFF %llu)\n", static_cast<unsigned long long>(s.count),
+              static_cast<unsigned long long>(s.on), static_cast<unsigned long long>(s.off));
+  if (any) {
+    std::printf("time     %lld .. %lld us (%lld us)\n", static_cast<long long>(s.t_first_us),
+                static_cast<long long>(s.t_last_us),
+                static_cast<long long>(s.t_last_us - s.t_first_us));
+    std::printf("x        %d .. %d\n", s.x_min, s.x_max);
+    std::printf("y        %d .. %d\n", s.y_min, s.y_max);
+  }
+}
+
+}  // namespace
+
+void AddInfoCommand(CLI::App& app) {
+  auto args = std::make_shared<InfoArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "info",
+      "Print the format, sensor size, event count, first/last timestamp (us), x/y ranges and "
+      "ON/OFF counts of an event file (.dat, EVT 2.0/3.0 .raw, text); streams any size.");
+  cmd->add_option("file", args->file, "event file; required")->required()->check(CLI::ExistingFile);
+  cmd->add_flag("--json", args->json,
+                "print one JSON object with keys format, width, height, count, t_first_us, "
+                "t_last_us, x_min, x_max, y_min, y_max, on, off; default off");
+  cmd->add_option("--width", args->width,
+                  "sensor width in px when the file does not declare it; default 0 (from the "
+                  "header, else the format default: ATIS 304 for .dat/text)");
+  cmd->add_option("--height", args->height,
+                  "sensor height in px when the file does not declare it; default 0 (from the "
+                  "header, else ATIS 240 for .dat/text)");
+  cmd->add_option("--format", args->format,
+                  "dat, evt2, evt3 or txt when the header/extension cannot tell; default: "
+                  "detected");
+  cmd->callback([args]() { RunInfo(*args); });
+}
+
+}  // namespace evtraj::app
