@@ -24,6 +24,16 @@ target_link_libraries(evtraj_plot
   PUBLIC evtraj::core
   PRIVATE OpenCV::core OpenCV::imgproc OpenCV::imgcodecs evtraj_warnings)
 
+# study: the stage cache and bench configs the study driver is built on.
+add_library(evtraj_study
+  study/src/cache.cc
+  study/src/config.cc
+)
+add_library(evtraj::study ALIAS evtraj_study)
+target_include_directories(evtraj_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study/include)
+target_compile_features(evtraj_study PUBLIC cxx_std_20)
+target_link_libraries(evtraj_study PUBLIC evtraj::core PRIVATE evtraj_warnings)
+
 if(EVTRAJ_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   # event files: events/s written and read per format

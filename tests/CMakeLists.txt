@@ -57,3 +57,5 @@ evtraj_test(emulator/renderer LIBS evtraj::render)
 
 # bench / end to end
 evtraj_test(bench/plot LIBS evtraj::plot OpenCV::imgcodecs OpenCV::imgproc OpenCV::core)
+evtraj_test(bench/cache LIBS evtraj::study)
+evtraj_test(bench/config LIBS evtraj::study)

@@ -1,0 +1,128 @@
+// Bench configs (bench/<name>.json): what one `evtraj bench` study runs. Every field is
+// documented in bench/README.md; defaults below are the paper's values (Monforte et al. 2020).
+// Loading is strict: an unknown key, a wrong type or an out-of-range value is an evtraj::Error
+// naming the file, the JSON path and what was expected.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace evtraj::study {
+
+struct DatasetConfig {
+  // Throws simulated (the paper's 250).
+  int throws = 250;
+  // Global seed of the throws (per-throw seeds derive from it).
+  uint64_t seed = 1;
+  // Add each throw's x-flipped copy (250 -> 500 trajectories).
+  bool flips = true;
+  // Worker threads for simulate, emulate and track.
+  int threads = 2;
+
+  int trajectories() const { return flips ? 2 * throws : throws; }
+};
+
+// The split by trajectory. Given as counts (of trajectories, flips included; the paper's
+// 470/20/10) or as fractions summing to 1; a throw and its flip share a split.
+struct SplitConfig {
+  bool fractions = false;
+  double train = 470;
+  double validation = 20;
+  double test = 10;
+
+  // Fractions of the trajectories, whatever form was given.
+  double train_fraction() const;
+  double validation_fraction() const;
+};
+
+struct EmulationConfig {
+  // true: render, emulate the ATIS and run the tracker on the events; false: use the projected
+  // ground truth as the tracker output (fast, no renderer).
+  bool enabled = true;
+};
+
+struct WindowsConfig {
+  // The main window lengths (samples): the paper's 20 in, 45 out.
+  int w_in = 20;
+  int w_out = 45;
+  // Fig. 4a: w_out values at w = w_in; Fig. 4b: w_in values at w_out. Empty = skip the figure.
+  std::vector<int> w_out_sweep;
+  std::vector<int> w_in_sweep;
+  // The spatial step the window sweeps sample with (the paper's D = 2 px).
+  double sweep_d_px = 2;
+};
+
+struct SamplingConfig {
+  // Spatial steps D (px) for Table 1 and Fig. 5a.
+  std::vector<double> spatial_d_px{2, 4, 6, 8, 10, 12};
+  // Fixed-rate periods F (ms) for Fig. 5a, chosen to span the spatial rates.
+  std::vector<double> fixed_f_ms{3, 5, 10, 15, 20, 30};
+  // Fig. 5a compares strategies over the same time windows: each sampling's w_in and w_out are
+  // these durations times its mean rate (the paper's ≈90 ms in, ≈200 ms out).
+  double input_window_ms = 90;
+  double output_window_ms = 200;
+};
+
+struct TrainingConfig {
+  int epochs = 200;
+  int batch = 128;
+  // Adam step size.
+  double learning_rate = 0.01;
+  // LSTM hidden units (encoder and decoder).
+  int hidden = 25;
+  // Decoder input scheme: "repeat", "ar" or "zeros".
+  std::string decoder = "repeat";
+  uint64_t seed = 1;
+  int threads = 2;
+};
+
+struct BaselinesConfig {
+  // Evaluate constant velocity and ballistic-with-bounce beside the LSTM.
+  bool enabled = true;
+  // Ballistic bounce restitution (vertical image speed ratio), [0, 1].
+  double restitution = 0.8;
+};
+
+struct RecordedConfig {
+  // "auto" (default): use the recorded set when `path` exists; "on": required; "off".
+  std::string mode = "auto";
+  // Resolved: whether the study uses the recorded trajectories.
+  bool enabled = false;
+  // As written in the file, and resolved against the config's folder.
+  std::string path_text = "../../shared/recorded/trajectories";
+  std::filesystem::path path;
+};
+
+struct BenchConfig {
+  // Names results/<name>/.
+  std::string name;
+  // The file it was read from ("" when parsed from text).
+  std::filesystem::path source;
+  // The scene file, as written and resolved against the config's folder.
+  std::string scene_text;
+  std::filesystem::path scene;
+  DatasetConfig dataset;
+  SplitConfig split;
+  EmulationConfig emulation;
+  WindowsConfig windows;
+  SamplingConfig sampling;
+  TrainingConfig training;
+  BaselinesConfig baselines;
+  RecordedConfig recorded;
+
+  // The config as JSON (paths as written, every default filled in): for results.json and, with
+  // the stage's own fields, for stage keys.
+  nlohmann::json ToJson() const;
+};
+
+// Parses config text; `source` names it in errors; relative paths resolve against `base_dir`.
+BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
+                             const std::filesystem::path& base_dir);
+
+// Reads and parses a config file; relative paths resolve against the file's folder.
+BenchConfig LoadBenchConfig(const std::filesystem::path& path);
+
+}  // namespace evtraj::study

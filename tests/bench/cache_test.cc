@@ -1,0 +1,129 @@
+#include "evtraj/study/cache.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "evtraj/core/atomic_file.h"
+#include "evtraj/core/error.h"
+#include "evtraj/core/hash.h"
+
+namespace evtraj::study {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path FreshRoot(const std::string& name) {
+  const fs::path root = fs::temp_directory_path() / ("evtraj_cache_test_" + name);
+  fs::remove_all(root);
+  return root;
+}
+
+TEST(StageKey, CanonicalAndContentAddressed) {
+  // member order does not matter, values do
+  const nlohmann::json a = nlohmann::json::parse(R"({"d_px": 2, "input": "abc", "w": [20, 45]})");
+  const nlohmann::json b = nlohmann::json::parse(R"({"w": [20, 45], "input": "abc", "d_px": 2})");
+  EXPECT_EQ(CanonicalJson(a), R"({"d_px":2,"input":"abc","w":[20,45]})");
+  EXPECT_EQ(MakeStageKey("sample", a).hash, MakeStageKey("sample", b).hash);
+  EXPECT_EQ(MakeStageKey("sample", a).hash,
+            ContentHash(std::string("sample\n") + R"({"d_px":2,"input":"abc","w":[20,45]})"));
+  EXPECT_NE(MakeStageKey("sample", a).hash, MakeStageKey("window", a).hash);
+  nlohmann::json c = a;
+  c["d_px"] = 2.5;
+  EXPECT_NE(MakeStageKey("sample", a).hash, MakeStageKey("sample", c).hash);
+  // 2 and 2.0 are different JSON texts, hence different keys: stages must build keys the same way
+  c["d_px"] = 2.0;
+  EXPECT_EQ(CanonicalJson(c), R"({"d_px":2.0,"input":"abc","w":[20,45]})");
+  EXPECT_THROW(MakeStageKey("Bad Name", a), Error);
+  c["d_px"] = NAN;
+  EXPECT_THROW(MakeStageKey("sample", c), Error);
+}
+
+TEST(StageCache, RunsOnceThenReuses) {
+  StageCache cache(FreshRoot("reuse"));
+  const StageKey key = MakeStageKey("simulate", {{"throws", 3}, {"seed", 1}});
+  int runs = 0;
+  auto stage = [&](const fs::path& dir) {
+    ++runs;
+    WriteFileAtomic(dir / "out.txt", "data");
+    return nlohmann::json{{"trajectories", 3}};
+  };
+  bool reused = true;
+  EXPECT_EQ(cache.Run(key, stage, &reused)["trajectories"], 3);
+  EXPECT_FALSE(reused);
+  EXPECT_EQ(cache.Run(key, stage, &reused)["trajectories"], 3);
+  EXPECT_TRUE(reused);
+  EXPECT_EQ(runs, 1);
+  EXPECT_EQ(ReadFile(cache.Dir(key) / "out.txt"), "data");
+  EXPECT_EQ(cache.Dir(key), cache.root() / "simulate" / key.hash);
+  // other options: another directory, run again
+  const StageKey other = MakeStageKey("simulate", {{"throws", 4}, {"seed", 1}});
+  cache.Run(other, stage);
+  EXPECT_EQ(runs, 2);
+  cache.Invalidate(key);
+  EXPECT_FALSE(cache.IsComplete(key));
+  cache.Run(key, stage);
+  EXPECT_EQ(runs, 3);
+}
+
+TEST(StageCache, InterruptedStageIsRedoneFromScratch) {
+  StageCache cache(FreshRoot("interrupted"));
+  const StageKey key = MakeStageKey("emulate", {{"input", "0123456789abcdef"}});
+  // the stage dies halfway: files written, no marker
+  EXPECT_THROW(cache.Run(key,
+                         [](const fs::path& dir) -> nlohmann::json {
+                           WriteFileAtomic(dir / "half.bin", "xx");
+                           Fail("interrupted");
+                         }),
+               Error);
+  EXPECT_FALSE(cache.IsComplete(key));
+  EXPECT_TRUE(fs::exists(cache.Dir(key) / "half.bin"));
+  const auto status = cache.List();
+  ASSERT_EQ(status.size(), 1u);
+  EXPECT_FALSE(status[0].complete);
+  // the rerun starts from an empty directory
+  cache.Run(key, [](const fs::path& dir) {
+    EXPECT_TRUE(fs::is_empty(dir));
+    WriteFileAtomic(dir / "whole.bin", "xxxx");
+    return nlohmann::json::object();
+  });
+  EXPECT_TRUE(cache.IsComplete(key));
+  EXPECT_FALSE(fs::exists(cache.Dir(key) / "half.bin"));
+  EXPECT_THROW(cache.Begin(key), Error);
+}
+
+TEST(StageCache, ListsStagesAndRejectsBadMarkers) {
+  StageCache cache(FreshRoot("list"));
+  EXPECT_TRUE(cache.List().empty());
+  const StageKey a = MakeStageKey("train", {{"epochs", 5}});
+  const StageKey b = MakeStageKey("evaluate", {{"model", a.hash}});
+  cache.Run(a, [](const fs::path&) { return nlohmann::json{{"val_loss", 0.5}}; });
+  cache.Begin(b);
+  const auto status = cache.List();
+  ASSERT_EQ(status.size(), 2u);
+  EXPECT_EQ(status[0].stage, "evaluate");
+  EXPECT_FALSE(status[0].complete);
+  EXPECT_EQ(status[1].stage, "train");
+  EXPECT_TRUE(status[1].complete);
+  EXPECT_EQ(status[1].key, a.key);
+  EXPECT_EQ(status[1].summary["val_loss"], 0.5);
+  const std::string table = FormatStatus(status);
+  EXPECT_NE(table.find("incomplete"), std::string::npos);
+  EXPECT_NE(table.find(a.hash), std::string::npos);
+  // a marker holding another key, and one that is not JSON, are errors naming the file
+  WriteFileAtomic(cache.Dir(a) / "complete.json",
+                  R"({"stage": "train", "hash": ")" + a.hash + R"(", "key": {"epochs": 6}})");
+  try {
+    cache.IsComplete(a);
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("complete.json"), std::string::npos) << e.what();
+  }
+  WriteFileAtomic(cache.Dir(a) / "complete.json", "{not json");
+  EXPECT_THROW(cache.IsComplete(a), Error);
+  EXPECT_THROW(cache.Summary(b), Error);
+}
+
+}  // namespace
+}  // namespace evtraj::study
