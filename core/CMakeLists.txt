@@ -35,8 +35,12 @@ set(EVTRAJ_CORE_TRACK_SOURCES
 # Seq2seq LSTM, training, inference, metrics (LSTM issue).
 set(EVTRAJ_CORE_LSTM_SOURCES
   src/adam.cc
+  src/async_predictor.cc
+  src/model_file.cc
+  src/predictor.cc
   src/seq2seq.cc
   src/seq2seq_net.cc
+  src/trainer.cc
 )
 # GCC 12 reports false -Wmaybe-uninitialized inside Eigen's inlined AVX-512 packing kernels.
 set_source_files_properties(${EVTRAJ_CORE_LSTM_SOURCES} PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -43,6 +43,10 @@ evtraj_test(core/rates LIBS evtraj::core)
 
 # core: LSTM
 evtraj_test(core/lstm_golden LIBS evtraj::core)
+evtraj_test(core/lstm_gradient LIBS evtraj::core)
+evtraj_test(core/lstm_train LIBS evtraj::core)
+evtraj_test(core/lstm_model_file LIBS evtraj::core)
+evtraj_test(core/lstm_predictor LIBS evtraj::core)
 
 # sim: scenes, camera, simulator
 evtraj_test(sim/camera LIBS evtraj::scene)

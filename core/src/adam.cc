@@ -40,13 +40,13 @@ void Adam<T>::Step(T* params, const T* grads) {
 }
 
 template <typename T>
-void Adam<T>::Restore(int64_t step, std::vector<T> m, std::vector<T> v) {
+void Adam<T>::Restore(int64_t step, const std::vector<T>& m, const std::vector<T>& v) {
   EVTRAJ_CHECK(step >= 0 && m.size() == m_.size() && v.size() == v_.size(),
                "adam: restored state of ", m.size(), "/", v.size(), " moments, expected ",
                m_.size());
   step_ = step;
-  m_ = std::move(m);
-  v_ = std::move(v);
+  m_.assign(m.begin(), m.end());
+  v_.assign(v.begin(), v.end());
 }
 
 template class Adam<float>;

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <Eigen/Core>
+
 namespace evtraj {
 
 struct AdamOptions {
@@ -26,20 +28,21 @@ class Adam {
  public:
   Adam(size_t size, const AdamOptions& options);
 
-  // One update: m = b1 m + (1-b1) g; v = b2 v + (1-b2) g^2;
+  // One update (params 64-byte aligned for results independent of the address): m = b1 m + (1-b1) g; v = b2 v + (1-b2) g^2;
   // p -= lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps), as torch.optim.Adam.
   void Step(T* params, const T* grads);
 
   int64_t step_count() const { return step_; }
-  const std::vector<T>& m() const { return m_; }
-  const std::vector<T>& v() const { return v_; }
+  using Buffer = std::vector<T, Eigen::aligned_allocator<T>>;
+  const Buffer& m() const { return m_; }
+  const Buffer& v() const { return v_; }
   // Restores a saved state (for resuming); sizes must match.
-  void Restore(int64_t step, std::vector<T> m, std::vector<T> v);
+  void Restore(int64_t step, const std::vector<T>& m, const std::vector<T>& v);
 
  private:
   AdamOptions options_;
   int64_t step_ = 0;
-  std::vector<T> m_, v_;
+  Buffer m_, v_;
 };
 
 extern template class Adam<float>;

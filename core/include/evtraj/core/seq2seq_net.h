@@ -18,6 +18,9 @@ template <typename T>
 class Seq2SeqNet {
  public:
   using RowMat = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  // Storage aligned to the widest SIMD register: Eigen peels unaligned heads with scalar
+  // (non-FMA) code, so results would otherwise depend on where a buffer happens to sit.
+  using Buffer = std::vector<T, Eigen::aligned_allocator<T>>;
 
   // Allocates workspaces for batches of up to `max_batch` windows; nothing is allocated later.
   Seq2SeqNet(const Seq2SeqShape& shape, int max_batch);
@@ -36,7 +39,7 @@ class Seq2SeqNet {
   // Sum over the batch of squared output errors against the loaded targets (after Forward).
   double SquaredError() const;
   // Gradient of loss = scale * SquaredError() with respect to every parameter, written (not
-  // added) to `grads` in the ParamLayout order. Needs the Forward() of the same params; the
+  // added) to `grads` in the ParamLayout order (64-byte aligned for run-to-run identical bits). Needs the Forward() of the same params; the
   // forward activations are overwritten.
   void Backward(const T* params, T scale, T* grads);
 
@@ -52,10 +55,10 @@ class Seq2SeqNet {
   int batch_ = 0;
   std::vector<ParamTensor> layout_;
   // workspaces, sized for max_batch_ (see seq2seq_net.cc for the shapes).
-  std::vector<T> x_, target_, y_, dy_, u_;
-  std::vector<T> ge_, he_, ce_, tce_;
-  std::vector<T> gd_, hd_, cd_, tcd_, dhh_;
-  std::vector<T> bias_e_, bias_d_, pre_, dh_, dc_, tmp_;
+  Buffer x_, target_, y_, dy_, u_;
+  Buffer ge_, he_, ce_, tce_;
+  Buffer gd_, hd_, cd_, tcd_, dhh_;
+  Buffer bias_e_, bias_d_, pre_, dh_, dc_, tmp_;
 };
 
 extern template class Seq2SeqNet<float>;
