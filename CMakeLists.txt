@@ -22,6 +22,11 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 # Warnings for our own targets only (third-party headers are included as SYSTEM by their targets).
 add_library(evtraj_warnings INTERFACE)
 target_compile_options(evtraj_warnings INTERFACE -Wall -Wextra)
+if(EVTRAJ_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 reports false -Wmaybe-uninitialized inside its own avx512fintrin.h when Eigen code is
+  # inlined with AVX-512 (GCC bug 105593, fixed in 13).
+  target_compile_options(evtraj_warnings INTERFACE -Wno-maybe-uninitialized)
+endif()
 if(EVTRAJ_NATIVE)
   add_compile_options(-march=native)
 endif()
