@@ -3,6 +3,8 @@ add_executable(evtraj
   app/main.cc
   app/cmd_simulate.cc
   app/cmd_info.cc
+  app/cmd_track.cc
+  app/cmd_sample.cc
 )
 target_include_directories(evtraj PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(evtraj PRIVATE evtraj::core CLI11::CLI11 evtraj_warnings)
@@ -44,4 +46,7 @@ if(EVTRAJ_BUILD_BENCHMARKS)
   add_executable(evtraj_bench_sim micro/sim_benchmark.cc)
   target_link_libraries(evtraj_bench_sim PRIVATE evtraj::sim benchmark::benchmark evtraj_warnings)
   target_compile_definitions(evtraj_bench_sim PRIVATE EVTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # tracker: events tracked per second; samplers: tracker points per second
+  add_executable(evtraj_bench_track micro/tracker_benchmark.cc)
+  target_link_libraries(evtraj_bench_track PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
 endif()

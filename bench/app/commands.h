@@ -14,4 +14,10 @@ void AddSimulateCommand(CLI::App& app);
 // `evtraj info FILE [--json]` (cmd_info.cc): counts and ranges of an event file.
 void AddInfoCommand(CLI::App& app);
 
+// `evtraj track` (cmd_track.cc): the ROI tracker over event files to trajectory CSVs.
+void AddTrackCommand(CLI::App& app);
+
+// `evtraj sample` (cmd_sample.cc): raw/fixed-rate/spatial sub-sampling and the rate table.
+void AddSampleCommand(CLI::App& app);
+
 }  // namespace evtraj::app

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   evtraj::app::AddSimulateCommand(app);
   evtraj::app::AddInfoCommand(app);
+  evtraj::app::AddTrackCommand(app);
+  evtraj::app::AddSampleCommand(app);
   app.get_formatter()->column_width(40);
 
   try {

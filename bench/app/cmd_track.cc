@@ -1,0 +1,124 @@
+// `evtraj track`: the ROI tracker over event files, one trajectory CSV per file.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "evtraj/core/error.h"
+#include "evtraj/core/event_file.h"
+#include "evtraj/core/progress.h"
+#include "evtraj/core/tracker.h"
+
+namespace evtraj::app {
+
+namespace {
+
+struct TrackCommandOptions {
+  std::filesystem::path in;
+  std::filesystem::path out_dir;
+  TrackerOptions tracker;
+  double max_event_age_ms = 10;
+  double lost_timeout_ms = 20;
+  int width = 0;
+  int height = 0;
+  bool quiet = false;
+};
+
+bool IsEventFile(const std::filesystem::path& p) {
+  const std::string ext = p.extension().string();
+  return ext == ".dat" || ext == ".raw" || ext == ".txt" || ext == ".evt";
+}
+
+void RunTrack(TrackCommandOptions& o) {
+  o.tracker.max_event_age_us = std::llround(o.max_event_age_ms * 1000);
+  o.tracker.lost_timeout_us = std::llround(o.lost_timeout_ms * 1000);
+  o.tracker.Validate();
+  std::vector<std::filesystem::path> files;
+  if (std::filesystem::is_directory(o.in)) {
+    for (const auto& e : std::filesystem::directory_iterator(o.in)) {
+      if (e.is_regular_file() && IsEventFile(e.path())) files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    EVTRAJ_CHECK(!files.empty(), o.in.string(),
+                 ": no event files (*.dat, *.raw, *.evt, *.txt) in this directory");
+  } else {
+    EVTRAJ_CHECK(std::filesystem::is_regular_file(o.in), o.in.string(),
+                 ": not found; expected an event file or a directory of them");
+    files.push_back(o.in);
+  }
+  std::filesystem::create_directories(o.out_dir);
+  ReadOptions read;
+  read.width = o.width;
+  read.height = o.height;
+
+  Progress progress("track", static_cast<int64_t>(files.size()), "files", o.quiet);
+  int64_t events = 0, points = 0, losses = 0, acquisitions = 0;
+  double tracking_s = 0;
+  for (const auto& file : files) {
+    EventReader reader(file, read);
+    Tracker tracker(o.tracker, reader.info().width, reader.info().height);
+    Track track;
+    // the tracker is online: stream the file in chunks, bounded memory for any size
+    while (true) {
+      const std::span<const Event> chunk = reader.Next();
+      if (chunk.empty()) break;
+      const auto start = std::chrono::steady_clock::now();
+      for (const Event& e : chunk) {
+        if (auto p = tracker.Push(e)) track.push_back(*p);
+      }
+      tracking_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      events += static_cast<int64_t>(chunk.size());
+    }
+    WriteTrack(o.out_dir / (file.stem().string() + ".csv"), track);
+    points += static_cast<int64_t>(track.size());
+    losses += tracker.losses();
+    acquisitions += tracker.acquisitions();
+    progress.Advance();
+  }
+  progress.Finish();
+  std::printf(
+      "track: %zu files -> %s\n  events: %lld, tracker points: %lld\n"
+      "  acquisitions: %lld, losses: %lld\n  tracking: %.3f s (%.2f M events/s)\n",
+      files.size(), o.out_dir.string().c_str(), static_cast<long long>(events),
+      static_cast<long long>(points), static_cast<long long>(acquisitions),
+      static_cast<long long>(losses), tracking_s,
+      tracking_s > 0 ? static_cast<double>(events) / tracking_s * 1e-6 : 0.0);
+}
+
+}  // namespace
+
+void AddTrackCommand(CLI::App& app) {
+  auto o = std::make_shared<TrackCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "track",
+      "Run the paper's ROI tracker over event files (.dat, EVT 2.0/3.0 .raw, text); write one "
+      "trajectory CSV (t_us,u_px,v_px) per file into --out.");
+  cmd->add_option("--in", o->in, "an event file, or a directory of them; required")->required();
+  cmd->add_option("--out", o->out_dir, "output directory (created); required")->required();
+  cmd->add_option("--roi", o->tracker.roi_size_px, "ROI side R, px; default 40");
+  cmd->add_option("--events-per-update", o->tracker.events_per_update,
+                  "new in-ROI events between updates; default 48");
+  cmd->add_option("--window-events", o->tracker.window_events,
+                  "FIFO of in-ROI events the mean is taken over; default 96");
+  cmd->add_option("--max-age", o->max_event_age_ms,
+                  "events older than this no longer count, ms; default 10");
+  cmd->add_option("--min-events", o->tracker.min_events,
+                  "in-ROI events needed to accept an update or acquire; default 24");
+  cmd->add_option("--lost-timeout", o->lost_timeout_ms,
+                  "no accepted update for this long = lost, re-acquire on the whole image, ms; "
+                  "default 20");
+  cmd->add_option("--width", o->width,
+                  "sensor width when the file does not declare it, px; default 0 (format default)");
+  cmd->add_option("--height", o->height,
+                  "sensor height when the file does not declare it, px; default 0 (format "
+                  "default)");
+  cmd->add_flag("--quiet", o->quiet, "no progress lines on stderr; default off");
+  cmd->callback([o]() { RunTrack(*o); });
+}
+
+}  // namespace evtraj::app
