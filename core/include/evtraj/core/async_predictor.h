@@ -2,17 +2,14 @@
 // next w_out points and their times of arrival are predicted from the last w_in samples.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
-#include <memory>
 #include <span>
 #include <vector>
 
 #include "evtraj/core/seq2seq_model.h"
 
 namespace evtraj {
-
-template <typename T>
-class Seq2SeqNet;
 
 struct PredictedPoint {
   // Absolute time of arrival (the last sample's time + toa_ms), µs.
@@ -25,11 +22,12 @@ struct PredictedPoint {
 
 // Holds the last w_in + 1 samples (each window input carries dT from its predecessor, as
 // windows.h's MakeWindows builds them); once it has them, every Push returns a prediction
-// equal to PredictWindows on the same window. No allocation after construction; one thread.
+// equal to PredictWindows on the same window (to float rounding). One window is a matrix-vector
+// recurrence, so it has its own float path (the batched one is slower at batch 1); nothing is
+// allocated after construction. One thread.
 class AsyncPredictor {
  public:
   explicit AsyncPredictor(const Seq2SeqModel& model);
-  ~AsyncPredictor();
   AsyncPredictor(const AsyncPredictor&) = delete;
   AsyncPredictor& operator=(const AsyncPredictor&) = delete;
 
@@ -49,14 +47,20 @@ class AsyncPredictor {
     double y_px;
   };
 
+  // One LSTM step on the state (h_, c_): z holds W_ih x + b on entry.
+  void Step(const Eigen::MatrixXf& w_hh, Eigen::VectorXf& z);
+
   Seq2SeqModel model_;
-  std::vector<float> params_;
-  std::unique_ptr<Seq2SeqNet<float>> net_;
+  int padded_hidden_ = 0;
+  // parameters as column-major float matrices; b = b_ih + b_hh.
+  Eigen::MatrixXf w_ih_e_, w_hh_e_, w_ih_d_, w_hh_d_, w_head_;
+  Eigen::VectorXf b_e_, b_d_, b_head_;
+  // per-query workspaces.
+  Eigen::MatrixXf x_, zx_, hd_, y_;
+  Eigen::VectorXf z_, h_, c_, u_, pre_;
   std::vector<Sample> ring_;
   size_t count_ = 0;
   size_t head_ = 0;  // next slot to write
-  std::vector<double> input_;
-  std::vector<double> output_;
   std::vector<PredictedPoint> points_;
 };
 

@@ -1,0 +1,117 @@
+// `evtraj train`: the seq2seq LSTM on a folder of sampled trajectories (split by throw, x-flip
+// augmentation, normalised on the training split), best-on-validation weights to a model folder.
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "app/commands.h"
+#include "app/lstm_cli.h"
+#include "evtraj/core/atomic_file.h"
+#include "evtraj/core/model_file.h"
+#include "evtraj/core/predictor.h"
+#include "evtraj/core/trainer.h"
+#include "evtraj/core/windows.h"
+
+namespace evtraj::app {
+
+namespace {
+
+struct TrainCommandOptions {
+  std::filesystem::path in_dir;
+  std::filesystem::path out_dir;
+  TrainOptions train;
+  Seq2SeqShape shape;
+  std::string decoder = "repeat";
+  std::string split = "470/20/10";
+  bool flip_x = true;
+  int width_px = 304;
+};
+
+void RunTrain(TrainCommandOptions o) {
+  o.shape.decoder = ParseDecoderInput(o.decoder);
+  o.shape.Validate();
+  o.train.checkpoint_dir = o.out_dir;
+  o.train.Validate();
+
+  DatasetOptions data;
+  data.windows.w_in = o.shape.w_in;
+  data.windows.w_out = o.shape.w_out;
+  ParseSplit(o.split, &data.split);
+  data.split.seed = o.train.seed;
+  data.flip_x = o.flip_x;
+  data.width_px = o.width_px;
+  const Dataset dataset = BuildDataset(ReadTrackDir(o.in_dir), data);
+  std::fprintf(stderr, "train: %zu/%zu/%zu throws -> %zu/%zu/%zu windows (train/val/test)\n",
+               dataset.split.train.size(), dataset.split.validation.size(),
+               dataset.split.test.size(), dataset.train.size(), dataset.validation.size(),
+               dataset.test.size());
+
+  Seq2SeqModel model;
+  model.shape = o.shape;
+  const TrainSummary summary = Train(dataset.train, dataset.validation, o.train, &model);
+  SaveModel(model, o.out_dir);
+  std::fprintf(stderr, "train: %s\n", summary.BriefReport().c_str());
+
+  nlohmann::json report = {{"ok", summary.ok},
+                           {"message", summary.message},
+                           {"epochs_done", summary.epochs_done},
+                           {"best_epoch", summary.best_epoch},
+                           {"best_val_loss", summary.best_val_loss},
+                           {"train_loss", summary.train_loss},
+                           {"val_loss", summary.val_loss},
+                           {"seconds", summary.seconds},
+                           {"windows_per_second", summary.windows_per_second},
+                           {"train_windows", dataset.train.size()},
+                           {"validation_windows", dataset.validation.size()},
+                           {"test_windows", dataset.test.size()}};
+  if (dataset.test.size() > 0) {
+    const PredictionErrors e = EvaluateModel(model, dataset.test);
+    report["test"] = {{"spatial_rmse_px", e.spatial_rmse_px},
+                      {"temporal_rmse_ms", e.temporal_rmse_ms},
+                      {"final_spatial_rmse_px", e.final_spatial_rmse_px},
+                      {"final_temporal_rmse_ms", e.final_temporal_rmse_ms},
+                      {"windows", e.windows}};
+    std::fprintf(stderr, "train: test split: spatial RMSE %.3f px, temporal RMSE %.3f ms\n",
+                 e.spatial_rmse_px, e.temporal_rmse_ms);
+  }
+  WriteFileAtomic(o.out_dir / "train_summary.json", report.dump(2) + "\n");
+  EVTRAJ_CHECK(summary.ok, "training failed: ", summary.message);
+}
+
+}  // namespace
+
+void AddTrainCommand(CLI::App& app) {
+  auto o = std::make_shared<TrainCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "train", "Train the seq2seq LSTM on sampled trajectories; writes MODEL_DIR/model.json, "
+               "weights.bin, checkpoint.* and train_summary.json");
+  cmd->add_option("--in", o->in_dir, "Folder of sampled trajectory CSVs (required)")
+      ->required();
+  cmd->add_option("--out", o->out_dir, "Model folder to write (required)")->required();
+  cmd->add_option("--epochs", o->train.epochs, "Training epochs (default 200)");
+  cmd->add_option("--batch", o->train.batch_windows, "Windows per Adam step (default 128)");
+  cmd->add_option("--lr", o->train.adam.learning_rate, "Adam learning rate (default 0.01)");
+  cmd->add_option("--hidden", o->shape.hidden_size, "LSTM hidden size, units (default 25)");
+  cmd->add_option("--w-in", o->shape.w_in, "Input window, samples (default 20)");
+  cmd->add_option("--w-out", o->shape.w_out, "Predicted points per window (default 45)");
+  cmd->add_option("--decoder", o->decoder,
+                  "Decoder input: repeat | ar | zeros (default repeat)");
+  cmd->add_option("--seed", o->train.seed,
+                  "Seed of the initial weights, shuffles and split (default 1)");
+  cmd->add_option("--threads", o->train.threads,
+                  "Worker threads; results do not depend on it (default 2)");
+  cmd->add_option("--chunk", o->train.chunk_windows,
+                  "Windows per thread work unit; results depend on it (default 64)");
+  cmd->add_flag("--resume", o->train.resume,
+                "Continue from MODEL_DIR/checkpoint.json when present (default off)");
+  cmd->add_option("--split", o->split,
+                  "Train/validation/test proportions of the throws (default 470/20/10)");
+  cmd->add_option("--flip-x", o->flip_x,
+                  "Add each throw's mirror image in the same split (default true)");
+  cmd->add_option("--width", o->width_px, "Image width for the flip, px (default 304)");
+  cmd->add_flag("--quiet", o->train.quiet, "No progress lines on stderr (default off)");
+  cmd->callback([o] { RunTrain(*o); });
+}
+
+}  // namespace evtraj::app
