@@ -2,6 +2,7 @@
 add_executable(evtraj
   app/main.cc
   app/cmd_simulate.cc
+  app/cmd_emulate.cc
   app/cmd_info.cc
   app/cmd_track.cc
   app/cmd_sample.cc
@@ -9,6 +10,7 @@ add_executable(evtraj
 target_include_directories(evtraj PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(evtraj PRIVATE evtraj::core CLI11::CLI11 evtraj_warnings)
 target_link_libraries(evtraj PRIVATE evtraj::sim)
+target_link_libraries(evtraj PRIVATE evtraj::emulator)
 target_compile_definitions(evtraj PRIVATE EVTRAJ_VERSION="${PROJECT_VERSION}"
   EVTRAJ_DEFAULT_SHARED_DIR="${EVTRAJ_SHARED_DIR}")
 

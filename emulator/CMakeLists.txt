@@ -26,3 +26,19 @@ target_compile_features(evtraj_render PUBLIC cxx_std_20)
 target_link_libraries(evtraj_render
   PUBLIC evtraj::scene
   PRIVATE PkgConfig::OSMesa evtraj_warnings)
+
+# evtraj::emulator — the emulation pipeline (trajectory -> frames -> events), the emulated
+# dataset directory, previews and video/frames input. Used by `evtraj emulate` and the bench.
+add_library(evtraj_emulator
+  src/emulate_directory.cc
+  src/emulation.cc
+  src/preview.cc
+  src/video_input.cc
+)
+add_library(evtraj::emulator ALIAS evtraj_emulator)
+target_include_directories(evtraj_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(evtraj_emulator PUBLIC cxx_std_20)
+target_link_libraries(evtraj_emulator
+  PUBLIC evtraj::pixel_model evtraj::render evtraj::scene evtraj::core
+  PRIVATE OpenCV::videoio OpenCV::imgcodecs OpenCV::imgproc OpenCV::core
+          nlohmann_json::nlohmann_json Threads::Threads evtraj_warnings)

@@ -20,4 +20,7 @@ void AddTrackCommand(CLI::App& app);
 // `evtraj sample` (cmd_sample.cc): raw/fixed-rate/spatial sub-sampling and the rate table.
 void AddSampleCommand(CLI::App& app);
 
+// `evtraj emulate` (cmd_emulate.cc): renderer + pixel model over a SIMDIR, a video or frames.
+void AddEmulateCommand(CLI::App& app);
+
 }  // namespace evtraj::app

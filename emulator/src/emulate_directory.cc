@@ -1,0 +1,254 @@
+// EmulateDirectory: every trajectory of a SIMDIR through EmulateTrajectory, with previews,
+// resume and a manifest.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <thread>
+
+#include "evtraj/core/atomic_file.h"
+#include "evtraj/core/error.h"
+#include "evtraj/core/hash.h"
+#include "evtraj/core/progress.h"
+#include "evtraj/core/rng.h"
+#include "evtraj/emulator/emulation.h"
+#include "evtraj/emulator/preview.h"
+
+namespace evtraj::emulator {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kManifestFormat = "evtraj-emulate-manifest";
+// Stream of DeriveSeed for the per-trajectory pixel-model seed.
+constexpr uint64_t kStreamEmulate = 0x656d75;  // "emu"
+
+struct Item {
+  int64_t index = 0;
+  std::string stem;  // trajectory_NNNNNN
+  fs::path truth_path;
+};
+
+std::vector<Item> ListTrajectories(const fs::path& dir) {
+  EVTRAJ_CHECK(fs::is_directory(dir), "emulate: input ", dir, " is not a directory");
+  const std::regex name("trajectory_([0-9]{6,})\\.csv");
+  std::vector<Item> items;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    std::smatch m;
+    const std::string file = entry.path().filename().string();
+    if (!entry.is_regular_file() || !std::regex_match(file, m, name)) continue;
+    items.push_back({std::stoll(m[1].str()), entry.path().stem().string(), entry.path()});
+  }
+  std::sort(items.begin(), items.end(),
+            [](const Item& a, const Item& b) { return a.index < b.index; });
+  EVTRAJ_CHECK(!items.empty(), "emulate: ", dir,
+               " holds no trajectory_NNNNNN.csv files (expected the output of evtraj simulate)");
+  return items;
+}
+
+json OptionsJson(const EmulateDirectoryOptions& o) {
+  const auto& p = o.emulation.pixel;
+  const auto& t = o.emulation.timing;
+  return {
+      {"event_format", FormatName(o.format)},
+      {"seed", o.seed},
+      {"renderer", RendererName(o.emulation.renderer)},
+      {"video", o.write_video},
+      {"video_frame_us", o.video_frame_us},
+      {"timing",
+       {{"adaptive", t.adaptive},
+        {"frame_rate_hz", t.frame_rate_hz},
+        {"adaptive_lambda", t.adaptive_lambda},
+        {"adaptive_max_motion_px", t.adaptive_max_motion_px},
+        {"min_frame_interval_us", t.min_frame_interval_us},
+        {"max_frame_interval_us", t.max_frame_interval_us}}},
+      {"pixel",
+       {{"on_threshold", p.on_threshold},
+        {"off_threshold", p.off_threshold},
+        {"threshold_sigma", p.threshold_sigma},
+        {"min_threshold", p.min_threshold},
+        {"linear_below_luminance", p.linear_below_luminance},
+        {"cutoff_hz", p.cutoff_hz},
+        {"lowpass_luminance_offset", p.lowpass_luminance_offset},
+        {"lowpass_full_scale_luminance", p.lowpass_full_scale_luminance},
+        {"refractory_period_us", p.refractory_period_us},
+        {"leak_rate_hz", p.leak_rate_hz},
+        {"shot_noise_rate_hz", p.shot_noise_rate_hz},
+        {"shot_noise_bright_factor", p.shot_noise_bright_factor}}},
+  };
+}
+
+struct Figures {
+  int64_t events = 0, on = 0, frames = 0, t_begin_us = 0, t_end_us = 0;
+};
+
+json FiguresJson(const std::string& stem, const std::string& event_file, const Figures& f) {
+  return {{"trajectory", stem}, {"event_file", event_file}, {"events", f.events},
+          {"on", f.on},         {"off", f.events - f.on},   {"frames", f.frames},
+          {"t_begin_us", f.t_begin_us}, {"t_end_us", f.t_end_us}};
+}
+
+Figures ReadFigures(const fs::path& path) {
+  try {
+    const json j = json::parse(ReadFile(path));
+    Figures f;
+    f.events = j.at("events").get<int64_t>();
+    f.on = j.at("on").get<int64_t>();
+    f.frames = j.at("frames").get<int64_t>();
+    f.t_begin_us = j.at("t_begin_us").get<int64_t>();
+    f.t_end_us = j.at("t_end_us").get<int64_t>();
+    return f;
+  } catch (const json::exception& e) {
+    Fail("emulate: ", path, " is not a valid per-trajectory summary (", e.what(),
+         "); delete it to redo that trajectory");
+  }
+}
+
+}  // namespace
+
+void EmulateDirectoryOptions::Validate() const {
+  EVTRAJ_CHECK(!in_dir.empty(), "emulate: no input directory (--in SIMDIR)");
+  EVTRAJ_CHECK(!out_dir.empty(), "emulate: no output directory (--out DIR)");
+  EVTRAJ_CHECK(threads >= 1 && threads <= 256, "emulate: threads must be in 1..256, got ",
+               threads);
+  EVTRAJ_CHECK(video_frame_us >= 1, "emulate: video_frame_us must be >= 1 us, got ",
+               video_frame_us);
+  EVTRAJ_CHECK(format != EventFormat::kEvt3,
+               "emulate: EVT 3.0 is a read-only format here; choose dat, evt2 or txt");
+  emulation.Validate();
+}
+
+EmulateDirectorySummary EmulateDirectory(const EmulateDirectoryOptions& options) {
+  options.Validate();
+  const auto start = std::chrono::steady_clock::now();
+  const fs::path scene_path = options.in_dir / "scene.json";
+  EVTRAJ_CHECK(fs::exists(scene_path), "emulate: ", options.in_dir,
+               " has no scene.json (expected the output of evtraj simulate)");
+  const scene::SceneModel scene = scene::LoadScene(scene_path);
+  const std::vector<Item> items = ListTrajectories(options.in_dir);
+  fs::create_directories(options.out_dir);
+
+  // the manifest header identifies inputs and options; a DIR made otherwise is refused
+  const json options_json = OptionsJson(options);
+  const std::string config_hash = ContentHash(options_json.dump() + scene.content_hash);
+  const fs::path manifest_path = options.out_dir / "manifest.json";
+  if (fs::exists(manifest_path)) {
+    json old;
+    try {
+      old = json::parse(ReadFile(manifest_path));
+    } catch (const json::exception& e) {
+      Fail("emulate: ", manifest_path, " is not valid JSON (", e.what(), ")");
+    }
+    EVTRAJ_CHECK(old.value("format", "") == kManifestFormat, "emulate: ", manifest_path,
+                 " is not an evtraj emulate manifest (expected \"format\": \"", kManifestFormat,
+                 "\")");
+    EVTRAJ_CHECK(old.value("config_hash", "") == config_hash, "emulate: ", options.out_dir,
+                 " was made from another scene or with other options (config_hash ",
+                 old.value("config_hash", "?"), ", now ", config_hash,
+                 "); use another --out or delete it");
+  }
+  json manifest = {{"format", kManifestFormat},
+                   {"program_version", options.program_version},
+                   {"input_dir", fs::absolute(options.in_dir).lexically_normal().string()},
+                   {"scene", scene.name},
+                   {"scene_hash", scene.content_hash},
+                   {"config_hash", config_hash},
+                   {"options", options_json},
+                   {"trajectories", json::array()}};
+  WriteFileAtomic(manifest_path, manifest.dump(2) + "\n");
+
+  const std::string ext = EventFileExtension(options.format);
+  std::vector<Figures> figures(items.size());
+  std::vector<char> skipped(items.size(), 0);
+  Progress progress("emulate", static_cast<int64_t>(items.size()), "traj", options.quiet);
+  std::atomic<size_t> next{0};
+  std::mutex error_mutex;
+  size_t error_index = items.size();
+  std::string error_message;
+
+  auto worker = [&] {
+    std::unique_ptr<Renderer> renderer;
+    for (size_t i = next.fetch_add(1); i < items.size(); i = next.fetch_add(1)) {
+      const Item& item = items[i];
+      const fs::path base = options.out_dir / item.stem;
+      const fs::path summary_path = fs::path(base.string() + ".json");
+      try {
+        if (fs::exists(summary_path)) {
+          figures[i] = ReadFigures(summary_path);
+          skipped[i] = 1;
+          progress.Advance();
+          continue;
+        }
+        if (!renderer) renderer = MakeRenderer(options.emulation.renderer, scene);
+        const scene::GroundTruth truth = scene::ReadGroundTruth(item.truth_path);
+        EmulationOptions emulation = options.emulation;
+        emulation.pixel.seed = DeriveSeed(options.seed, static_cast<uint64_t>(item.index),
+                                          kStreamEmulate);
+        emulation.pixel.threads = 1;
+        const EmulatedTrajectory result =
+            EmulateTrajectory(scene, truth, emulation, renderer.get());
+        WriteEvents(base.string() + ext, result.events, options.format);
+        scene::WriteGroundTruth(base.string() + ".csv", result.truth);
+        std::vector<PixelPoint> path;
+        for (const auto& row : result.truth.rows)
+          if (row.in_view) path.push_back({row.u_px, row.v_px});
+        WriteFileAtomic(base.string() + ".png", PreviewPng(result.events, path));
+        if (options.write_video) {
+          WriteEventVideo(base.string() + ".avi", result.events, result.t_begin_us,
+                          result.t_end_us, options.video_frame_us);
+        }
+        Figures f;
+        f.events = static_cast<int64_t>(result.events.size());
+        for (const Event& e : result.events) f.on += e.polarity;
+        f.frames = result.frames;
+        f.t_begin_us = result.t_begin_us;
+        f.t_end_us = result.t_end_us;
+        figures[i] = f;
+        // written last: its presence marks the trajectory complete
+        WriteFileAtomic(summary_path,
+                        FiguresJson(item.stem, item.stem + ext, f).dump(2) + "\n");
+        progress.Advance();
+      } catch (const std::exception& e) {
+        std::lock_guard lock(error_mutex);
+        if (i < error_index) {
+          error_index = i;
+          error_message = e.what();
+        }
+        next.store(items.size());
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 1; t < options.threads; ++t) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  progress.Finish();
+  if (error_index < items.size()) {
+    Fail("emulate: ", items[error_index].truth_path.filename().string(), ": ", error_message);
+  }
+
+  EmulateDirectorySummary summary;
+  summary.trajectories = static_cast<int64_t>(items.size());
+  for (size_t i = 0; i < items.size(); ++i) {
+    const Figures& f = figures[i];
+    manifest["trajectories"].push_back(FiguresJson(items[i].stem, items[i].stem + ext, f));
+    summary.skipped += skipped[i];
+    summary.events += f.events;
+    summary.frames += f.frames;
+    summary.simulated_seconds += static_cast<double>(f.t_end_us - f.t_begin_us) * 1e-6;
+  }
+  summary.written = summary.trajectories - summary.skipped;
+  manifest["totals"] = {{"trajectories", summary.trajectories},
+                        {"events", summary.events},
+                        {"frames", summary.frames},
+                        {"simulated_seconds", summary.simulated_seconds}};
+  WriteFileAtomic(manifest_path, manifest.dump(2) + "\n");
+  summary.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace evtraj::emulator
