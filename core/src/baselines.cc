@@ -229,8 +229,8 @@ class BouncingPath {
 
 void CheckWindows(const WindowSet& windows, const char* who) {
   EVTRAJ_CHECK(!windows.normalized, who, ": the windows must be in original units");
-  EVTRAJ_CHECK(windows.w_in >= 2 && windows.w_out >= 1, who, ": expected w_in >= 2 and w_out >= 1, got ",
-               windows.w_in, " and ", windows.w_out);
+  EVTRAJ_CHECK(windows.w_in >= 2 && windows.w_out >= 1, who,
+               ": expected w_in >= 2 and w_out >= 1, got ", windows.w_in, " and ", windows.w_out);
   EVTRAJ_CHECK(windows.inputs.size() == windows.size() * windows.w_in * 3, who, ": inputs hold ",
                windows.inputs.size(), " values, expected ", windows.size() * windows.w_in * 3);
 }

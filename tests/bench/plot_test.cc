@@ -67,7 +67,8 @@ TEST(Ticks, LogTicksAreDecades) {
   const AxisTicks narrow = LogTicks(1.5, 60);
   EXPECT_EQ(narrow.values, (std::vector<double>{2, 5, 10, 20, 50}));
   // within a decade: linear steps
-  EXPECT_EQ(LogTicks(6.8, 18).labels, (std::vector<std::string>{"8", "10", "12", "14", "16", "18"}));
+  EXPECT_EQ(LogTicks(6.8, 18).labels,
+            (std::vector<std::string>{"8", "10", "12", "14", "16", "18"}));
   EXPECT_THROW(LogTicks(0, 10), Error);
 }
 

@@ -160,7 +160,8 @@ Panel::Panel(cv::Rect outer, AxisScale x, AxisScale y, double font_scale)
     : outer_(outer), x_(std::move(x)), y_(std::move(y)), font_scale_(font_scale) {
   int widest = 0, baseline = 0;
   for (const auto& label : y_.ticks.labels) {
-    widest = std::max(widest, cv::getTextSize(label, kFont, 0.45 * font_scale_, 1, &baseline).width);
+    widest =
+        std::max(widest, cv::getTextSize(label, kFont, 0.45 * font_scale_, 1, &baseline).width);
   }
   const int text_h = cv::getTextSize("Ag", kFont, 0.55 * font_scale_, 1, &baseline).height;
   const int left = static_cast<int>(12 * font_scale_) + widest + text_h + 2 * 8;
@@ -194,9 +195,10 @@ void Panel::DrawAxes(cv::Mat& img, const std::string& title, const std::string& 
     const double px = ToPixel(x_.ticks.values[i], y_.ticks.lo).x;
     DrawLine(img, {px, double(y0)}, {px, double(y1)}, kGrid, 1);
     DrawLine(img, {px, double(y1)}, {px, double(y1 + tick_len)}, kFrame, 1);
-    DrawText(img, x_.ticks.labels[i],
-             {static_cast<int>(std::lround(px)), y1 + tick_len + static_cast<int>(11 * font_scale_)},
-             tick_font, kInk, Align::kCentre);
+    DrawText(
+        img, x_.ticks.labels[i],
+        {static_cast<int>(std::lround(px)), y1 + tick_len + static_cast<int>(11 * font_scale_)},
+        tick_font, kInk, Align::kCentre);
   }
   for (size_t i = 0; i < y_.ticks.values.size(); ++i) {
     const double py = ToPixel(x_.ticks.lo, y_.ticks.values[i]).y;
@@ -212,7 +214,8 @@ void Panel::DrawAxes(cv::Mat& img, const std::string& title, const std::string& 
   DrawText(img, x_label, {x0 + area_.width / 2, outer_.y + outer_.height - text_h}, label_font,
            kInk, Align::kCentre);
   DrawVerticalText(img, y_label, {outer_.x + text_h, y0 + area_.height / 2}, label_font, kInk);
-  DrawText(img, title, {x0 + area_.width / 2, outer_.y + text_h + static_cast<int>(6 * font_scale_)},
+  DrawText(img, title,
+           {x0 + area_.width / 2, outer_.y + text_h + static_cast<int>(6 * font_scale_)},
            0.62 * font_scale_, kInk, Align::kCentre);
 }
 

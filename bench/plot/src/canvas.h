@@ -81,8 +81,7 @@ struct LegendEntry {
 // A framed legend in a corner of `area`. kBest picks the corner whose box covers the fewest of
 // `points` (ties in the order top right, top left, bottom right, bottom left).
 void DrawLegend(cv::Mat& img, const cv::Rect& area, const std::vector<LegendEntry>& entries,
-                LegendPosition position, const std::vector<cv::Point2d>& points,
-                double font_scale);
+                LegendPosition position, const std::vector<cv::Point2d>& points, double font_scale);
 
 // PNG bytes of a BGR image; throws evtraj::Error if encoding fails.
 std::string EncodePng(const cv::Mat& img);

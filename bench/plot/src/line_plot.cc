@@ -34,8 +34,8 @@ void LinePlot::Validate() const {
   size_t points = 0;
   for (size_t s = 0; s < series.size(); ++s) {
     const Series& se = series[s];
-    const std::string where = "plot '" + title + "', series " + std::to_string(s) + " '" +
-                              se.name + "': ";
+    const std::string where =
+        "plot '" + title + "', series " + std::to_string(s) + " '" + se.name + "': ";
     EVTRAJ_CHECK(se.x.size() == se.y.size(), where, "x has ", se.x.size(), " values, y has ",
                  se.y.size());
     EVTRAJ_CHECK(se.y_std.empty() || se.y_std.size() == se.y.size(), where, "y_std has ",
@@ -50,20 +50,19 @@ void LinePlot::Validate() const {
       EVTRAJ_CHECK(sd >= 0, where, "point ", i, " has a negative std ", sd);
       EVTRAJ_CHECK(!x_axis.log || se.x[i] > 0, where, "point ", i, " has x = ", se.x[i],
                    " on a log axis (expected > 0)");
-      EVTRAJ_CHECK(!y_axis.log || se.y[i] - sd > 0, where, "point ", i, " has y - std = ",
-                   se.y[i] - sd, " on a log axis (expected > 0)");
+      EVTRAJ_CHECK(!y_axis.log || se.y[i] - sd > 0, where, "point ", i,
+                   " has y - std = ", se.y[i] - sd, " on a log axis (expected > 0)");
     }
     points += se.x.size();
   }
   EVTRAJ_CHECK(points > 0, "plot '", title, "': no data points");
   for (const Axis* axis : {&x_axis, &y_axis}) {
-    EVTRAJ_CHECK(!axis->min || std::isfinite(*axis->min), "plot '", title, "': axis '",
-                 axis->label, "' min is not finite");
-    EVTRAJ_CHECK(!axis->max || std::isfinite(*axis->max), "plot '", title, "': axis '",
-                 axis->label, "' max is not finite");
-    EVTRAJ_CHECK(!axis->min || !axis->max || *axis->min < *axis->max, "plot '", title,
-                 "': axis '", axis->label, "' needs min < max, got ", *axis->min, " and ",
-                 *axis->max);
+    EVTRAJ_CHECK(!axis->min || std::isfinite(*axis->min), "plot '", title, "': axis '", axis->label,
+                 "' min is not finite");
+    EVTRAJ_CHECK(!axis->max || std::isfinite(*axis->max), "plot '", title, "': axis '", axis->label,
+                 "' max is not finite");
+    EVTRAJ_CHECK(!axis->min || !axis->max || *axis->min < *axis->max, "plot '", title, "': axis '",
+                 axis->label, "' needs min < max, got ", *axis->min, " and ", *axis->max);
     EVTRAJ_CHECK(!axis->log || ((!axis->min || *axis->min > 0) && (!axis->max || *axis->max > 0)),
                  "plot '", title, "': log axis '", axis->label, "' limits must be > 0");
   }

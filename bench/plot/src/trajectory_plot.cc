@@ -73,8 +73,8 @@ void DrawPanel(cv::Mat& img, cv::Rect outer, const TrajectoryPlot& plot, detail:
   ForEachPoint(plot, [&](const TimedPoint& p) { all.push_back(panel.ToPixel(u(p), v(p))); });
   std::vector<detail::LegendEntry> entries;
   if (!plot.trajectory.empty()) {
-    entries.push_back({"trajectory", detail::ToScalar(kTrajectoryColor), true, false,
-                       Marker::kNone});
+    entries.push_back(
+        {"trajectory", detail::ToScalar(kTrajectoryColor), true, false, Marker::kNone});
   }
   if (!plot.queries.empty()) {
     entries.push_back({"input", detail::ToScalar(kInputColor), true, false, Marker::kCircle});
@@ -110,8 +110,8 @@ void TrajectoryPlot::Validate() const {
 TrajectoryQuery QueryFromWindow(const WindowSet& set, size_t window,
                                 std::span<const double> prediction) {
   EVTRAJ_CHECK(!set.normalized, "QueryFromWindow: the window set must be in original units");
-  EVTRAJ_CHECK(window < set.size() && set.t_now_us.size() == set.size(),
-               "QueryFromWindow: window ", window, " out of range (", set.size(), " windows)");
+  EVTRAJ_CHECK(window < set.size() && set.t_now_us.size() == set.size(), "QueryFromWindow: window ",
+               window, " out of range (", set.size(), " windows)");
   EVTRAJ_CHECK(prediction.size() == static_cast<size_t>(set.w_out) * 3,
                "QueryFromWindow: expected ", set.w_out * 3, " predicted values, got ",
                prediction.size());

@@ -72,10 +72,10 @@ bool StageCache::IsComplete(const StageKey& key) const {
   const fs::path marker_path = Dir(key) / kMarker;
   if (!fs::exists(marker_path)) return false;
   const nlohmann::json marker = ReadMarker(marker_path);
-  EVTRAJ_CHECK(marker["stage"] == key.stage && marker["hash"] == key.hash &&
-                   marker["key"] == key.key,
-               marker_path.string(), ": holds the key ", marker["key"].dump(), ", expected ",
-               key.key.dump(), " (hash collision or edited file); remove the directory");
+  EVTRAJ_CHECK(
+      marker["stage"] == key.stage && marker["hash"] == key.hash && marker["key"] == key.key,
+      marker_path.string(), ": holds the key ", marker["key"].dump(), ", expected ", key.key.dump(),
+      " (hash collision or edited file); remove the directory");
   return true;
 }
 

@@ -174,8 +174,8 @@ void ParseSplit(Fields f, const DatasetConfig& dataset, SplitConfig* split) {
   if (!train || !validation || !test) {
     f.BadMessage(f.path(), "give all of train, validation and test");
   }
-  const bool counts = train->is_number_integer() && validation->is_number_integer() &&
-                      test->is_number_integer();
+  const bool counts =
+      train->is_number_integer() && validation->is_number_integer() && test->is_number_integer();
   split->fractions = !counts;
   const int n = dataset.trajectories();
   if (counts) {
@@ -184,15 +184,15 @@ void ParseSplit(Fields f, const DatasetConfig& dataset, SplitConfig* split) {
     f.Int("validation", 1, n, &c[1]);
     f.Int("test", 1, n, &c[2]);
     if (c[0] + c[1] + c[2] != n) {
-      f.BadMessage(f.path(), "counts " + std::to_string(c[0]) + " + " +
-                                     std::to_string(c[1]) + " + " + std::to_string(c[2]) +
-                                     " must add up to the " + std::to_string(n) +
-                                     " trajectories (dataset throws" +
-                                     (dataset.flips ? " x 2 with flips)" : ")"));
+      f.BadMessage(f.path(), "counts " + std::to_string(c[0]) + " + " + std::to_string(c[1]) +
+                                 " + " + std::to_string(c[2]) + " must add up to the " +
+                                 std::to_string(n) + " trajectories (dataset throws" +
+                                 (dataset.flips ? " x 2 with flips)" : ")"));
     }
     if (dataset.flips && (c[0] % 2 || c[1] % 2 || c[2] % 2)) {
-      f.BadMessage(f.path(), "with flips a throw and its flip share a split, so counts must "
-                                 "be even");
+      f.BadMessage(f.path(),
+                   "with flips a throw and its flip share a split, so counts must "
+                   "be even");
     }
     split->train = c[0];
     split->validation = c[1];
@@ -210,12 +210,8 @@ void ParseSplit(Fields f, const DatasetConfig& dataset, SplitConfig* split) {
 
 }  // namespace
 
-double SplitConfig::train_fraction() const {
-  return train / (train + validation + test);
-}
-double SplitConfig::validation_fraction() const {
-  return validation / (train + validation + test);
-}
+double SplitConfig::train_fraction() const { return train / (train + validation + test); }
+double SplitConfig::validation_fraction() const { return validation / (train + validation + test); }
 
 BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
                              const fs::path& base_dir) {
@@ -319,7 +315,8 @@ BenchConfig LoadBenchConfig(const fs::path& path) {
 }
 
 json BenchConfig::ToJson() const {
-  json split_json = {{"train", split.train}, {"validation", split.validation}, {"test", split.test}};
+  json split_json = {
+      {"train", split.train}, {"validation", split.validation}, {"test", split.test}};
   if (!split.fractions) {
     split_json = {{"train", static_cast<int>(split.train)},
                   {"validation", static_cast<int>(split.validation)},

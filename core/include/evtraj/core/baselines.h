@@ -64,18 +64,20 @@ struct BallisticOptions {
 };
 
 // Ballistic extrapolation with a bounce model, fitted in image space by least squares (Eigen) on
-// the input samples after the last bounce (the bounce sample excluded): x(t) = a0 + a1 t, y(t) = b0 + b1 t + b2 t² (y down,
-// t in ms, now = 0). The predicted path is reflected at the table line: when y(t) reaches it
-// moving down, the vertical velocity becomes -restitution times itself, x continues, and the
-// same curvature b2 carries on (further bounces alike). The table line is the y of the last
-// bounce sample seen in the input window (a little above the true contact, by how far the ball
-// moves between samples), else options.table_line_px.
+// the input samples after the last bounce (the bounce sample excluded):
+//   x(t) = a0 + a1 t,   y(t) = b0 + b1 t + b2 t²   (y down, t in ms, now = 0).
+// The predicted path is reflected at the table line: when y(t) reaches it moving down, the
+// vertical velocity becomes -restitution times itself, x continues, and the same curvature b2
+// carries on (further bounces alike). The table line is the y of the last bounce sample seen in
+// the input window (a little above the true contact, by how far the ball moves between samples),
+// else options.table_line_px.
 // Limitations: the image of a 3-D parabola under perspective is only close to a parabola (x is
 // not exactly linear in t, b2 changes with depth); the table line of an oblique table depends on
 // where on the table the ball lands, so one row per window is an approximation; spin, friction
 // and air drag are ignored; it assumes gravity points down the image (+y), as in the default
 // scene and camera.
-std::vector<double> PredictBallistic(const WindowSet& windows, const BallisticOptions& options = {});
+std::vector<double> PredictBallistic(const WindowSet& windows,
+                                     const BallisticOptions& options = {});
 
 // The median y of the bounces (as BallisticOptions detects them) seen in the inputs of `windows`,
 // or NaN when there is none: a table line for windows that contain no bounce.
