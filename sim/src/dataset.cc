@@ -137,8 +137,8 @@ void DatasetOptions::Validate() const {
   EVTRAJ_CHECK(count >= 1 && count <= 100'000'000, "simulate: count = ", count,
                ", expected 1..100000000 trajectories");
   EVTRAJ_CHECK(shard_count >= 1, "simulate: shard count = ", shard_count, ", expected >= 1");
-  EVTRAJ_CHECK(shard_index >= 0 && shard_index < shard_count, "simulate: shard ", shard_index,
-               "/", shard_count, ", expected an index in 0..", shard_count - 1);
+  EVTRAJ_CHECK(shard_index >= 0 && shard_index < shard_count, "simulate: shard ", shard_index, "/",
+               shard_count, ", expected an index in 0..", shard_count - 1);
   EVTRAJ_CHECK(threads >= 1 && threads <= 1024, "simulate: threads = ", threads,
                ", expected 1..1024");
 }
@@ -190,9 +190,9 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
   EVTRAJ_CHECK(!ec && fs::is_directory(dir), dir.string(), ": cannot create the output directory",
                ec ? ": " + ec.message() : "");
 
-  ManifestHeader header{scene.content_hash, scene.name, options.seed, options.count,
-                        options.shard_index, options.shard_count, scene.physics.step_us,
-                        scene.physics.substeps};
+  ManifestHeader header{
+      scene.content_hash,  scene.name,          options.seed,          options.count,
+      options.shard_index, options.shard_count, scene.physics.step_us, scene.physics.substeps};
   const fs::path manifest_path = dir / "manifest.json";
   std::map<int64_t, TrajectoryInfo> entries;
   if (fs::exists(manifest_path)) {
@@ -202,7 +202,8 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
     for (const auto& e : fs::directory_iterator(dir)) {
       const std::string name = e.path().filename().string();
       EVTRAJ_CHECK(!(name.starts_with("trajectory_") && name.ends_with(".csv")), dir.string(),
-                   ": holds ", name, " but no manifest.json, so its scene and seed are unknown; "
+                   ": holds ", name,
+                   " but no manifest.json, so its scene and seed are unknown; "
                    "use another --out directory or delete this one");
     }
   }
@@ -287,8 +288,7 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
   summary.mean_speed_pxps = speed / n;
   WriteManifest(manifest_path, header, entries);
   summary.items = std::move(results);
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
 

@@ -30,8 +30,8 @@ void WriteGroundTruth(const std::filesystem::path& path, const GroundTruth& trut
     const int n = std::snprintf(
         buf, sizeof buf,
         "%lld,%.4f,%.4f,%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.7f,%.7f,%.7f,%.7f,%d,%.4f,%d\n",
-        static_cast<long long>(s.t_us), s.u_px, s.v_px, s.ball, p.x(), p.y(), p.z(), v.x(),
-        v.y(), v.z(), q.w(), q.x(), q.y(), q.z(), s.in_view ? 1 : 0, s.radius_px,
+        static_cast<long long>(s.t_us), s.u_px, s.v_px, s.ball, p.x(), p.y(), p.z(), v.x(), v.y(),
+        v.z(), q.w(), q.x(), q.y(), q.z(), s.in_view ? 1 : 0, s.radius_px,
         static_cast<int>(s.contact));
     out.append(buf, static_cast<size_t>(n));
   }
@@ -42,10 +42,9 @@ GroundTruth ReadGroundTruth(const std::filesystem::path& path) {
   const std::string source = path.string();
   const CsvTable table = ReadCsv(path);
   // Column indices by name, in the order of the header above.
-  static const char* kNames[kNumColumns] = {"t_us",   "u_px",   "v_px",   "ball", "x_m",
-                                            "y_m",    "z_m",    "vx_mps", "vy_mps", "vz_mps",
-                                            "qw",     "qx",     "qy",     "qz",   "in_view",
-                                            "radius_px", "contact"};
+  static const char* kNames[kNumColumns] = {
+      "t_us",   "u_px", "v_px", "ball", "x_m", "y_m",     "z_m",       "vx_mps", "vy_mps",
+      "vz_mps", "qw",   "qx",   "qy",   "qz",  "in_view", "radius_px", "contact"};
   size_t col[kNumColumns];
   for (int i = 0; i < kNumColumns; ++i) col[i] = table.Column(kNames[i], source);
 

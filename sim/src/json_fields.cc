@@ -78,8 +78,8 @@ void Fields::Bad(const std::string& path, const json& value, const std::string& 
 const json& Fields::Get(const std::string& key, json::value_t type, const std::string& expected) {
   used_.insert(key);
   const auto it = value_->find(key);
-  EVTRAJ_CHECK(it != value_->end(), *source_, ": ", path_.empty() ? "/" : path_,
-               ": missing key '", key, "', expected ", expected);
+  EVTRAJ_CHECK(it != value_->end(), *source_, ": ", path_.empty() ? "/" : path_, ": missing key '",
+               key, "', expected ", expected);
   const json& v = *it;
   bool ok = false;
   switch (type) {
@@ -119,8 +119,7 @@ int64_t Fields::Integer(const std::string& key, int64_t lo, int64_t hi, const st
 }
 
 uint64_t Fields::Unsigned(const std::string& key, const std::string& what) {
-  const json& v =
-      Get(key, json::value_t::number_unsigned, "a non-negative integer (" + what + ")");
+  const json& v = Get(key, json::value_t::number_unsigned, "a non-negative integer (" + what + ")");
   return v.get<uint64_t>();
 }
 
@@ -134,8 +133,8 @@ bool Fields::Bool(const std::string& key, const std::string& what) {
 
 std::vector<double> Fields::Numbers(const std::string& key, size_t count, Interval range,
                                     const std::string& what) {
-  const std::string expected =
-      ::evtraj::detail::Concat("an array of ", count, " numbers, each ", range.ToString(), " (", what, ")");
+  const std::string expected = ::evtraj::detail::Concat("an array of ", count, " numbers, each ",
+                                                        range.ToString(), " (", what, ")");
   const json& v = Get(key, json::value_t::array, expected);
   if (v.size() != count) Bad(PathOf(key), v, expected);
   std::vector<double> out(count);
@@ -175,7 +174,8 @@ Fields Fields::Object(const std::string& key) {
 }
 
 std::vector<Fields> Fields::Objects(const std::string& key, size_t min_size) {
-  const std::string expected = ::evtraj::detail::Concat("an array of at least ", min_size, " objects");
+  const std::string expected =
+      ::evtraj::detail::Concat("an array of at least ", min_size, " objects");
   const json& v = Get(key, json::value_t::array, expected);
   if (v.size() < min_size) Bad(PathOf(key), v, expected);
   std::vector<Fields> out;
@@ -189,8 +189,8 @@ void Fields::Finish() const {
     if (used_.count(it.key())) continue;
     std::string known;
     for (const auto& k : used_) known += (known.empty() ? "" : ", ") + k;
-    Fail(*source_, ": ", PathOf(it.key()), ": unknown key '", it.key(), "', expected one of: ",
-         known);
+    Fail(*source_, ": ", PathOf(it.key()), ": unknown key '", it.key(),
+         "', expected one of: ", known);
   }
 }
 

@@ -32,9 +32,7 @@ struct Interval {
 };
 
 inline Interval AtLeast(double lo) { return {lo, std::numeric_limits<double>::infinity()}; }
-inline Interval Positive() {
-  return {0, std::numeric_limits<double>::infinity(), true, false};
-}
+inline Interval Positive() { return {0, std::numeric_limits<double>::infinity(), true, false}; }
 inline Interval Between(double lo, double hi) { return {lo, hi}; }
 inline Interval AnyFinite() { return {}; }
 

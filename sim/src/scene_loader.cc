@@ -25,9 +25,9 @@ constexpr double kMaxFriction = 10.0;
 Appearance ReadAppearance(Fields f) {
   Appearance a;
   a.albedo = f.Number("albedo", Between(0, 1), "linear albedo");
-  a.checker_size_m = f.Number("checker_size_m", AtLeast(0), "checker square size, metres, 0 = none");
-  a.checker_contrast =
-      f.Number("checker_contrast", Between(0, 1), "dark-square albedo / albedo");
+  a.checker_size_m =
+      f.Number("checker_size_m", AtLeast(0), "checker square size, metres, 0 = none");
+  a.checker_contrast = f.Number("checker_contrast", Between(0, 1), "dark-square albedo / albedo");
   f.Finish();
   return a;
 }
@@ -58,9 +58,9 @@ Table ReadTable(Fields f) {
   Table t;
   t.size_m = f.Vector3("size_m", Positive(), "box extents x, y, z, metres");
   t.top_center_m = f.Vector3("top_center_m", AnyFinite(), "centre of the top face, metres");
-  EVTRAJ_CHECK(t.top_center_m.z() - t.size_m.z() >= -1e-9, f.source(), ": ",
-               f.PathOf("size_m"), "/2: found height ", t.size_m.z(), " m with the top at z = ",
-               t.top_center_m.z(), " m, expected the box to stand on the floor or above it");
+  EVTRAJ_CHECK(t.top_center_m.z() - t.size_m.z() >= -1e-9, f.source(), ": ", f.PathOf("size_m"),
+               "/2: found height ", t.size_m.z(), " m with the top at z = ", t.top_center_m.z(),
+               " m, expected the box to stand on the floor or above it");
   t.restitution = f.Number("restitution", Between(0, 1), "coefficient of restitution");
   t.friction = f.Number("friction", Between(0, kMaxFriction), "Coulomb friction coefficient");
   t.appearance = ReadAppearance(f.Object("appearance"));

@@ -245,8 +245,7 @@ SimulatedThrow SimulateThrow(const SceneModel& scene, const ThrowState& throw_st
       const Eigen::Vector2d d = s.position_m.head<2>() - table.top_center_m.head<2>();
       const bool over_table = std::abs(d.x()) <= half.x() && std::abs(d.y()) <= half.y();
       if (over_table && s.position_m.z() >= top_z) tr.was_above_table = true;
-      if (rules.off_table &&
-          ((tr.was_above_table && !over_table) || s.position_m.z() < top_z))
+      if (rules.off_table && ((tr.was_above_table && !over_table) || s.position_m.z() < top_z))
         tr.done = true;
       if (rules.out_of_view && tr.was_in_view && !s.in_view) tr.done = true;
       if (s.in_view) tr.was_in_view = true;
@@ -268,8 +267,8 @@ bool IsAccepted(const SceneModel& scene, const SimulatedThrow& result) {
 Trajectory SimulateTrajectory(const SceneModel& scene, uint64_t global_seed, int64_t index) {
   const int max_attempts = scene.throw_distribution.max_attempts;
   for (int k = 0; k < max_attempts; ++k) {
-    const uint64_t seed = DeriveSeed(global_seed, static_cast<uint64_t>(index),
-                                     static_cast<uint64_t>(k));
+    const uint64_t seed =
+        DeriveSeed(global_seed, static_cast<uint64_t>(index), static_cast<uint64_t>(k));
     Rng rng(seed);
     SimulatedThrow result = SimulateThrow(scene, DrawThrow(scene, rng));
     if (IsAccepted(scene, result)) return {std::move(result), seed, k};

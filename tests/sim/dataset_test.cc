@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <string>
 
+#include "../shared_data.h"
 #include "evtraj/core/atomic_file.h"
 #include "evtraj/core/error.h"
-#include "../shared_data.h"
 
 namespace evtraj::sim {
 namespace {

@@ -27,7 +27,8 @@ GroundTruth Sample() {
       s.ball = b;
       s.position_m = {0.1 * step, -0.2 * b, 1.0 - 0.01 * step};
       s.velocity_mps = {100.0, 0.0, -10.0 * step};
-      s.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(b * step * M_PI / 4, Eigen::Vector3d::UnitZ()));
+      s.orientation =
+          Eigen::Quaterniond(Eigen::AngleAxisd(b * step * M_PI / 4, Eigen::Vector3d::UnitZ()));
       s.u_px = 10.25 + step;
       s.v_px = 200.5 - b;
       s.in_view = step != 2;
@@ -102,12 +103,13 @@ constexpr const char* kHeader =
 
 TEST(GroundTruth, ReadErrorsNameFileAndLine) {
   const std::string row0 = "0,1,2,0,0,0,1,0,0,0,1,0,0,0,1,5,0\n";
-  std::string msg = ReadError("contact.csv", std::string(kHeader) + row0 +
-                                                 "1000,1,2,0,0,0,1,0,0,0,1,0,0,0,1,5,7\n");
+  std::string msg = ReadError(
+      "contact.csv", std::string(kHeader) + row0 + "1000,1,2,0,0,0,1,0,0,0,1,0,0,0,1,5,7\n");
   EXPECT_NE(msg.find("contact.csv:3"), std::string::npos) << msg;
   EXPECT_NE(msg.find("'contact'"), std::string::npos) << msg;
 
-  msg = ReadError("order.csv", std::string(kHeader) + "1000,1,2,0,0,0,1,0,0,0,1,0,0,0,1,5,0\n" + row0);
+  msg = ReadError("order.csv",
+                  std::string(kHeader) + "1000,1,2,0,0,0,1,0,0,0,1,0,0,0,1,5,0\n" + row0);
   EXPECT_NE(msg.find("order.csv:3"), std::string::npos) << msg;
   EXPECT_NE(msg.find("ordered by t_us"), std::string::npos) << msg;
 

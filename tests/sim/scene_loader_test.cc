@@ -4,11 +4,11 @@
 #include <string>
 #include <vector>
 
+#include "../shared_data.h"
 #include "evtraj/core/atomic_file.h"
 #include "evtraj/core/error.h"
 #include "evtraj/scene/camera.h"
 #include "evtraj/scene/scene.h"
-#include "../shared_data.h"
 
 namespace evtraj::scene {
 namespace {

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <vector>
 
+#include "../shared_data.h"
 #include "evtraj/scene/scene.h"
 #include "evtraj/sim/dataset.h"
-#include "../shared_data.h"
 
 namespace evtraj::sim {
 namespace {
@@ -40,8 +40,7 @@ TEST(Simulator, FreeFallFollowsHalfGTSquared) {
     const double t = row.t_us * 1e-6;
     // Bullet integrates semi-implicit Euler (v then x), which lags h = g t^2 / 2 by g t dt / 2:
     // the stated tolerance, 1.5 mm at 0.3 s with the default 1 ms step.
-    EXPECT_NEAR(row.position_m.z(), z0 - 0.5 * g * t * t, 0.5 * g * t * dt + 1e-9)
-        << "t = " << t;
+    EXPECT_NEAR(row.position_m.z(), z0 - 0.5 * g * t * t, 0.5 * g * t * dt + 1e-9) << "t = " << t;
     EXPECT_NEAR(row.velocity_mps.z(), -g * t, 1e-9);
     EXPECT_EQ(row.contact, Contact::kNone);
   }
@@ -84,8 +83,8 @@ TEST_P(BounceTest, ApexRatioIsESquaredAndFlightTimeIsTwoVOverG) {
   const double e = GetParam().ball_restitution * GetParam().table_restitution;
   const double g = s.physics.gravity_mps2;
   const double h0 = 0.3;
-  const SimulatedThrow r = SimulateThrow(
-      s, Drop(s, s.table.top_center_m.z() + s.balls[0].radius_m + h0), kNoStop);
+  const SimulatedThrow r =
+      SimulateThrow(s, Drop(s, s.table.top_center_m.z() + s.balls[0].radius_m + h0), kNoStop);
   std::vector<Bounce> bounces;
   std::vector<double> apex;
   Bounces(s, r, bounces, apex);
@@ -192,7 +191,8 @@ TEST(Simulator, SeveralBallsAreSimulatedTogether) {
   // The lower ball lands first: 0.225 m fall for ball 1 vs 0.42 m for ball 0.
   int64_t first_contact[2] = {-1, -1};
   for (const auto& row : r.truth.rows)
-    if (row.contact == Contact::kTable && first_contact[row.ball] < 0) first_contact[row.ball] = row.t_us;
+    if (row.contact == Contact::kTable && first_contact[row.ball] < 0)
+      first_contact[row.ball] = row.t_us;
   ASSERT_GT(first_contact[0], 0);
   ASSERT_GT(first_contact[1], 0);
   EXPECT_NEAR(first_contact[1] * 1e-6, std::sqrt(2 * (1.0 - 0.775) / 9.81), 2e-3);

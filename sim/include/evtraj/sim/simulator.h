@@ -67,7 +67,6 @@ struct Trajectory {
   uint64_t seed = 0;
   int redraws = 0;
 };
-Trajectory SimulateTrajectory(const scene::SceneModel& scene, uint64_t global_seed,
-                              int64_t index);
+Trajectory SimulateTrajectory(const scene::SceneModel& scene, uint64_t global_seed, int64_t index);
 
 }  // namespace evtraj::sim
