@@ -40,10 +40,6 @@ target_link_libraries(evtraj_study PUBLIC evtraj::core PRIVATE evtraj_warnings)
 
 if(EVTRAJ_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  # sim: default-scene trajectories simulated per second, one thread
-  add_executable(evtraj_bench_sim micro/sim_benchmark.cc)
-  target_link_libraries(evtraj_bench_sim PRIVATE evtraj::sim benchmark::benchmark evtraj_warnings)
-  target_compile_definitions(evtraj_bench_sim PRIVATE EVTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # event files: events/s written and read per format
   add_executable(evtraj_bench_io micro/event_file_benchmark.cc)
   target_link_libraries(evtraj_bench_io PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
