@@ -1,5 +1,6 @@
 #include "chunked_file.h"
 
+#include <algorithm>
 #include <cerrno>
 
 #include "evtraj/core/error.h"
@@ -15,6 +16,9 @@ ChunkedFile::ChunkedFile(const std::filesystem::path& path, size_t chunk_bytes)
   EVTRAJ_CHECK(file_ != nullptr, name_, ": cannot open file: ", std::strerror(errno));
   const auto size = std::filesystem::file_size(path, ec);
   file_size_ = ec ? 0 : static_cast<uint64_t>(size);
+  // a small file gets a small buffer (cheap to open many, as tests and fuzzers do)
+  if (file_size_ > 0 && file_size_ + 16 < chunk_bytes)
+    chunk_bytes = std::max<size_t>(4096, static_cast<size_t>(file_size_) + 16);
   buffer_.resize(chunk_bytes);
 }
 

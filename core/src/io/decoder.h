@@ -48,6 +48,7 @@ class Decoder {
 
   // Byte offset of the next undecoded byte.
   uint64_t offset() const { return file_->offset(); }
+  uint64_t file_size() const { return file_->file_size(); }
 
   // Smallest output span Decode accepts: one word can expand to this many events.
   static constexpr size_t kMinOutput = 32;

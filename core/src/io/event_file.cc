@@ -161,7 +161,10 @@ EventReader::~EventReader() = default;
 std::span<const Event> EventReader::Next(size_t max_events) {
   EVTRAJ_CHECK(max_events > 0, "EventReader::Next: max_events must be positive");
   if (position_ == filled_) {
-    if (buffer_.empty()) buffer_.resize(kReaderChunkEvents);
+    // a file of n bytes holds at most a few events per byte: small files, small buffers
+    if (buffer_.empty())
+      buffer_.resize(std::clamp<uint64_t>(8 * decoder_->file_size(), io::Decoder::kMinOutput,
+                                          kReaderChunkEvents));
     filled_ = decoder_->Decode(buffer_);
     position_ = 0;
   }
