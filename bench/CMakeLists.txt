@@ -51,4 +51,8 @@ if(EVTRAJ_BUILD_BENCHMARKS)
   # tracker: events tracked per second; samplers: tracker points per second
   add_executable(evtraj_bench_track micro/tracker_benchmark.cc)
   target_link_libraries(evtraj_bench_track PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
+  # emulator: frames rendered/s, pixel-model frames/s and events/s, simulate->render->emulate chain
+  add_executable(evtraj_bench_emulator micro/emulator_benchmark.cc)
+  target_link_libraries(evtraj_bench_emulator PRIVATE evtraj::emulator evtraj::sim benchmark::benchmark evtraj_warnings)
+  target_compile_definitions(evtraj_bench_emulator PRIVATE EVTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
