@@ -102,13 +102,13 @@ void AddTrackCommand(CLI::App& app) {
   cmd->add_option("--out", o->out_dir, "output directory (created); required")->required();
   cmd->add_option("--roi", o->tracker.roi_size_px, "ROI side R, px; default 40");
   cmd->add_option("--events-per-update", o->tracker.events_per_update,
-                  "new in-ROI events between updates; default 48");
+                  "new in-ROI events between updates; default 160");
   cmd->add_option("--window-events", o->tracker.window_events,
-                  "FIFO of in-ROI events the mean is taken over; default 96");
+                  "FIFO of in-ROI events the mean is taken over; default 320");
   cmd->add_option("--max-age", o->max_event_age_ms,
                   "events older than this no longer count, ms; default 10");
   cmd->add_option("--min-events", o->tracker.min_events,
-                  "in-ROI events needed to accept an update or acquire; default 24");
+                  "in-ROI events needed to accept an update or acquire; default 80");
   cmd->add_option("--lost-timeout", o->lost_timeout_ms,
                   "no accepted update for this long = lost, re-acquire on the whole image, ms; "
                   "default 20");

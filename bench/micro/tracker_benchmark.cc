@@ -56,7 +56,7 @@ const EventPacket& Stream() {
 
 void BM_TrackerPush(benchmark::State& state) {
   const EventPacket& events = Stream();
-  Tracker tracker({}, events.width(), events.height());
+  Tracker tracker(TrackerOptions{}, events.width(), events.height());
   int64_t points = 0;
   for (auto _ : state) {
     tracker.Reset();

@@ -42,6 +42,16 @@ ErrorStats Errors(const Track& track, const std::function<Position(int64_t)>& pa
   return s;
 }
 
+// The hand-made disc makes ~4r = 40 events per px of motion, ~2.5x fewer than emulated events of
+// the default scene: the tracker runs with its event counts scaled down to match.
+TrackerOptions SparseOptions() {
+  TrackerOptions o;
+  o.events_per_update = 48;
+  o.window_events = 96;
+  o.min_events = 24;
+  return o;
+}
+
 // A throw-like path: 500 px/s to the right with a parabolic drop (gravity-like, ~700 px/s²).
 Position Parabola(int64_t t_us) {
   const double t = static_cast<double>(t_us) * 1e-6;
@@ -52,7 +62,7 @@ TEST(Tracker, FollowsMovingBlobWithNoise) {
   BlobStreamOptions o;
   const EventPacket events = MakeBlobStream(Parabola, o);
   ASSERT_GT(events.size(), 5000u);
-  const TrackResult result = TrackEvents(events);
+  const TrackResult result = TrackEvents(events, SparseOptions());
   EXPECT_EQ(result.acquisitions, 1);
   EXPECT_EQ(result.losses, 0);
   // the first update (whole-image ROI) must already land on the blob despite the noise
@@ -81,7 +91,7 @@ TEST(Tracker, SlowBlobIsTracked) {
     const double t = static_cast<double>(t_us) * 1e-6;
     return Position{200 - 100 * t, 150 + 50 * t};
   };
-  const TrackResult result = TrackEvents(MakeBlobStream(slow, o));
+  const TrackResult result = TrackEvents(MakeBlobStream(slow, o), SparseOptions());
   const ErrorStats s = Errors(result.track, slow);
   ASSERT_GT(s.n, 20u);
   EXPECT_LT(s.mean, 1.2);
@@ -99,7 +109,7 @@ TEST(Tracker, LosesAndReacquires) {
   BlobStreamOptions o;
   o.duration_us = 350'000;
   const EventPacket events = MakeBlobStream(path, o);
-  TrackerOptions options;
+  const TrackerOptions options = SparseOptions();
   Tracker tracker(options, events.width(), events.height());
   Track track;
   int64_t lost_at = -1;
@@ -133,16 +143,18 @@ TEST(Tracker, NoiseAloneIsNotAcquired) {
   const EventPacket events =
       MakeBlobStream([](int64_t) { return Position{0, 0, false}; }, o);
   ASSERT_GT(events.size(), 5000u);
-  const TrackResult result = TrackEvents(events);
-  EXPECT_EQ(result.acquisitions, 0);
-  EXPECT_TRUE(result.track.empty());
+  for (const TrackerOptions& options : {TrackerOptions{}, SparseOptions()}) {
+    const TrackResult result = TrackEvents(events, options);
+    EXPECT_EQ(result.acquisitions, 0);
+    EXPECT_TRUE(result.track.empty());
+  }
 }
 
 TEST(Tracker, ResetForgetsState) {
   BlobStreamOptions o;
   o.duration_us = 100'000;
   const EventPacket events = MakeBlobStream(Parabola, o);
-  Tracker tracker({}, events.width(), events.height());
+  Tracker tracker(SparseOptions(), events.width(), events.height());
   Track first, second;
   for (const Event& e : events)
     if (auto p = tracker.Push(e)) first.push_back(*p);

@@ -12,25 +12,27 @@
 
 namespace evtraj {
 
-// Defaults are tuned for the default scene (ATIS 304x240, ball radius 6-15 px, ~500 px/s, tens of
-// thousands of events per second from the ball) and give a point every ~1-2 px of motion, like the
-// tracker that made the recorded trajectories (~2 px, ~260 Hz median).
+// Defaults are tuned on emulated events of the default scene (ATIS 304x240, ball radius 6-10 px,
+// ~600 px/s, ~100 events per px of motion, ~60k events/s): a point about every 1 px (~500 Hz),
+// mean error ~2.4 px against the projected centre when the ball's shadow is soft. A sparser
+// sensor (fewer events per px) wants proportionally smaller events_per_update/window_events/
+// min_events; the recorded trajectories' tracker emitted every ~2 px at ~260 Hz.
 struct TrackerOptions {
   // Side R of the square ROI, px (default 40): holds a 15 px-radius ball plus the motion between
   // updates. Events with |x - u| <= R/2 and |y - v| <= R/2 are inside.
   double roi_size_px = 40;
-  // New in-ROI events between two updates (default 48). Since a moving ball makes events in
+  // New in-ROI events between two updates (default 160). Since a moving ball makes events in
   // proportion to the distance it travels, this sets the spatial step of the raw output.
-  int events_per_update = 48;
-  // Capacity of the FIFO of in-ROI events the mean is taken over (default 96). Stale events leave
+  int events_per_update = 160;
+  // Capacity of the FIFO of in-ROI events the mean is taken over (default 320). Stale events leave
   // it three ways: pushed out by newer ones, older than max_event_age_us, or outside the ROI after
   // it moved. The mean lags the ball by about speed * (FIFO time span) / 2.
-  int window_events = 96;
+  int window_events = 320;
   // Events older than this (relative to the newest event) no longer count, µs (default 10000).
   int64_t max_event_age_us = 10'000;
-  // An update is accepted only if at least this many FIFO events lie inside the ROI (default 24);
+  // An update is accepted only if at least this many FIFO events lie inside the ROI (default 80);
   // it also is the density needed to acquire the target on the whole image.
-  int min_events = 24;
+  int min_events = 80;
   // Lost: no accepted update for this long, µs (default 20000). The tracker then clears its state
   // and re-acquires on the whole image, as on the first update.
   int64_t lost_timeout_us = 20'000;
