@@ -26,13 +26,14 @@ void ExpectReadError(const std::filesystem::path& path, std::initializer_list<st
     const std::string message = e.what();
     EXPECT_NE(message.find(path.string()), std::string::npos) << message;
     for (const std::string& part : parts)
-      EXPECT_NE(message.find(part), std::string::npos) << "missing '" << part << "' in: " << message;
+      EXPECT_NE(message.find(part), std::string::npos)
+          << "missing '" << part << "' in: " << message;
   }
 }
 
 const std::string kDatHeader = "% Version 2\n% Width 10\n% Height 10\n";  // 35 bytes
-const std::string kEvt2Header = "% evt 2.0\n% geometry 10x10\n";           // 27 bytes
-const std::string kEvt3Header = "% evt 3.0\n% geometry 10x10\n";           // 27 bytes
+const std::string kEvt2Header = "% evt 2.0\n% geometry 10x10\n";          // 27 bytes
+const std::string kEvt3Header = "% evt 3.0\n% geometry 10x10\n";          // 27 bytes
 
 std::string DatEvent(uint32_t t, uint32_t x, uint32_t y, uint32_t p) {
   return Le32(t) + Le32(x | y << 14 | p << 28);
@@ -79,8 +80,8 @@ TEST(EventFileErrors, DatDecreasingTimestamp) {
 
 TEST(EventFileErrors, DatOutsideSensor) {
   ScratchDir dir;
-  WriteBytes(dir / "o.dat", kDatHeader + std::string{12, 8} + DatEvent(1, 1, 1, 1) +
-                                DatEvent(2, 10, 3, 0));
+  WriteBytes(dir / "o.dat",
+             kDatHeader + std::string{12, 8} + DatEvent(1, 1, 1, 1) + DatEvent(2, 10, 3, 0));
   ExpectReadError(dir / "o.dat", {"byte offset 45", "(10, 3)", "outside the 10x10 sensor"});
 }
 
@@ -99,8 +100,8 @@ TEST(EventFileErrors, Evt2UnknownType) {
 TEST(EventFileErrors, Evt2DecreasingTimeHighThatIsNoWrap) {
   ScratchDir dir;
   // TIME_HIGH 10 -> 5 is a step back far smaller than the 2^34 us wrap
-  WriteBytes(dir / "d.raw", kEvt2Header + Evt2TimeHigh(10) + Evt2Cd(0, 1, 1, 1) +
-                                Evt2TimeHigh(5) + Evt2Cd(0, 1, 1, 1));
+  WriteBytes(dir / "d.raw", kEvt2Header + Evt2TimeHigh(10) + Evt2Cd(0, 1, 1, 1) + Evt2TimeHigh(5) +
+                                Evt2Cd(0, 1, 1, 1));
   ExpectReadError(dir / "d.raw", {"byte offset 39", "timestamp 320 us", "earlier"});
 }
 
@@ -121,8 +122,8 @@ TEST(EventFileErrors, Evt3Errors) {
   WriteBytes(dir / "o.raw", valid + Le16(0x3000 | 5) + Le16(0x4000 | 0x21));
   ExpectReadError(dir / "o.raw", {"byte offset 33", "(10, 2)", "outside the 10x10"});
   // TIME_LOW going back within one TIME_HIGH
-  WriteBytes(dir / "d.raw", valid + Le16(0x6000 | 9) + Le16(0x2001) + Le16(0x6000 | 8) +
-                                Le16(0x2001));
+  WriteBytes(dir / "d.raw",
+             valid + Le16(0x6000 | 9) + Le16(0x2001) + Le16(0x6000 | 8) + Le16(0x2001));
   ExpectReadError(dir / "d.raw", {"byte offset 37", "timestamp 8 us", "earlier"});
 }
 

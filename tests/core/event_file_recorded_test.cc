@@ -3,9 +3,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include "../shared_data.h"
 #include "evtraj/core/error.h"
 #include "evtraj/core/event_file.h"
-#include "../shared_data.h"
 
 namespace evtraj {
 namespace {
@@ -28,8 +28,7 @@ const Expected kRecordings[] = {
      479},
     {"pedestrians_evt3.raw", EventFormat::kEvt3, 1280, 720, 5000, 5840504, 5885714, 11, 1279, 22,
      698},
-    {"evt3_sample.raw", EventFormat::kEvt3, 1280, 720, 219596, 11718656, 11727457, 0, 1279, 0,
-     719},
+    {"evt3_sample.raw", EventFormat::kEvt3, 1280, 720, 219596, 11718656, 11727457, 0, 1279, 0, 719},
 };
 
 class RecordedTest : public ::testing::TestWithParam<Expected> {};

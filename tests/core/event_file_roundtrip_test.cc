@@ -25,7 +25,8 @@ EventPacket RandomEvents(int width, int height, size_t n, int64_t t0_us, int64_t
   int64_t t = t0_us;
   for (size_t i = 0; i < n; ++i) {
     // many equal timestamps (as sensors emit), some large jumps
-    if (rng.Uniform() < 0.7) t += static_cast<int64_t>(rng.Below(static_cast<uint64_t>(max_gap_us) + 1));
+    if (rng.Uniform() < 0.7)
+      t += static_cast<int64_t>(rng.Below(static_cast<uint64_t>(max_gap_us) + 1));
     p.Push({t, static_cast<uint16_t>(rng.Below(width)), static_cast<uint16_t>(rng.Below(height)),
             static_cast<uint8_t>(rng.Below(2))});
   }
@@ -166,9 +167,9 @@ TEST(EventFileLayout, DatMatchesPropheseeLayout) {
 TEST(EventFileLayout, Evt2MatchesPropheseeLayout) {
   ScratchDir dir;
   EventPacket events(640, 480);
-  events.Push({1000, 5, 7, 0});   // TIME_HIGH 1000 >> 6 = 15, low 1000 & 63 = 40
+  events.Push({1000, 5, 7, 0});      // TIME_HIGH 1000 >> 6 = 15, low 1000 & 63 = 40
   events.Push({1010, 639, 479, 1});  // same TIME_HIGH, low 50
-  events.Push({1100, 0, 0, 1});   // TIME_HIGH 17, low 12
+  events.Push({1100, 0, 0, 1});      // TIME_HIGH 17, low 12
   WriteEvents(dir / "a.raw", events, EventFormat::kEvt2);
   const std::string expected =
       "% evt 2.0\n% format EVT2;height=480;width=640\n% geometry 640x480\n% end\n" +
@@ -194,26 +195,26 @@ TEST(EventFileLayout, TextIsOneLinePerEvent) {
 TEST(EventFileLayout, Evt3VectorsAndAbsoluteTimeHigh) {
   ScratchDir dir;
   std::string raw = "% evt 3.0\n% format EVT3;height=720;width=1280\n";
-  raw += Le16(0x0000 | 5);                // ADDR_Y before any TIME_HIGH: skipped, as openeb
-  raw += Le16(0x8000 | 2);                // TIME_HIGH 2 -> t = 8192
-  raw += Le16(0x8000 | 2);                // a repeat is absolute, not a step
-  raw += Le16(0x6000 | 7);                // TIME_LOW 7 -> t = 8199
-  raw += Le16(0x0000 | 100);              // y = 100
-  raw += Le16(0x2000 | 0x800 | 10);       // ADDR_X x=10 ON
-  raw += Le16(0x3000 | 20);               // VECT_BASE_X x=20 OFF
-  raw += Le16(0x4000 | 0x801);            // VECT_12 bits 0 and 11 -> x=20, 31
-  raw += Le16(0x5000 | 0x80);             // VECT_8 bit 7 -> x = 32 + 7 = 39
-  raw += Le16(0xA000 | 1);                // EXT_TRIGGER: no CD event
-  raw += Le16(0x8000 | 3);                // TIME_HIGH 3: time low resets -> t = 12288
-  raw += Le16(0x2000 | 1);                // x=1 OFF at 12288
-  raw += Le16(0x8000 | 0xFFF);            // TIME_HIGH 4095
-  raw += Le16(0x8000 | 1);                // wraps: t = 2^24 + 4096
+  raw += Le16(0x0000 | 5);           // ADDR_Y before any TIME_HIGH: skipped, as openeb
+  raw += Le16(0x8000 | 2);           // TIME_HIGH 2 -> t = 8192
+  raw += Le16(0x8000 | 2);           // a repeat is absolute, not a step
+  raw += Le16(0x6000 | 7);           // TIME_LOW 7 -> t = 8199
+  raw += Le16(0x0000 | 100);         // y = 100
+  raw += Le16(0x2000 | 0x800 | 10);  // ADDR_X x=10 ON
+  raw += Le16(0x3000 | 20);          // VECT_BASE_X x=20 OFF
+  raw += Le16(0x4000 | 0x801);       // VECT_12 bits 0 and 11 -> x=20, 31
+  raw += Le16(0x5000 | 0x80);        // VECT_8 bit 7 -> x = 32 + 7 = 39
+  raw += Le16(0xA000 | 1);           // EXT_TRIGGER: no CD event
+  raw += Le16(0x8000 | 3);           // TIME_HIGH 3: time low resets -> t = 12288
+  raw += Le16(0x2000 | 1);           // x=1 OFF at 12288
+  raw += Le16(0x8000 | 0xFFF);       // TIME_HIGH 4095
+  raw += Le16(0x8000 | 1);           // wraps: t = 2^24 + 4096
   raw += Le16(0x2000 | 2);
   WriteBytes(dir / "v.raw", raw);
   const EventPacket p = ReadEvents(dir / "v.raw");
-  const std::vector<Event> expected = {{8199, 10, 100, 1},  {8199, 20, 100, 0},
-                                       {8199, 31, 100, 0},  {8199, 39, 100, 0},
-                                       {12288, 1, 100, 0},  {(1 << 24) + 4096, 2, 100, 0}};
+  const std::vector<Event> expected = {{8199, 10, 100, 1}, {8199, 20, 100, 0},
+                                       {8199, 31, 100, 0}, {8199, 39, 100, 0},
+                                       {12288, 1, 100, 0}, {(1 << 24) + 4096, 2, 100, 0}};
   ASSERT_EQ(p.size(), expected.size());
   for (size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(p[i], expected[i]) << i;
 }
@@ -221,11 +222,11 @@ TEST(EventFileLayout, Evt3VectorsAndAbsoluteTimeHigh) {
 TEST(EventFileLayout, Evt2SkipsWordsBeforeTheFirstTimeHighAndUnwraps) {
   ScratchDir dir;
   std::string raw = "% evt 2.0\n% geometry 64x32\n";
-  raw += Le32(0x1u << 28 | 1u << 11 | 1u);         // no time base yet: skipped (openeb)
-  raw += Le32(0x8u << 28 | 0x0FFFFFFFu);           // TIME_HIGH max
+  raw += Le32(0x1u << 28 | 1u << 11 | 1u);  // no time base yet: skipped (openeb)
+  raw += Le32(0x8u << 28 | 0x0FFFFFFFu);    // TIME_HIGH max
   raw += Le32(0x1u << 28 | 63u << 22 | 2u << 11 | 3u);
-  raw += Le32(0xEu << 28);                         // OTHERS
-  raw += Le32(0x8u << 28 | 1u);                    // wrapped
+  raw += Le32(0xEu << 28);       // OTHERS
+  raw += Le32(0x8u << 28 | 1u);  // wrapped
   raw += Le32(0x0u << 28 | 4u << 22 | 63u << 11 | 31u);
   WriteBytes(dir / "w.raw", raw);
   const EventPacket p = ReadEvents(dir / "w.raw");

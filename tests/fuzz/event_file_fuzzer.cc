@@ -47,8 +47,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   const EventPacket back = ReadEvents(ScratchPath("out"));
   if (back.size() != events.size() || back.width() != events.width() ||
-      back.height() != events.height() ||
-      !std::equal(back.begin(), back.end(), events.begin())) {
+      back.height() != events.height() || !std::equal(back.begin(), back.end(), events.begin())) {
     std::fprintf(stderr, "round trip changed the events (%zu -> %zu)\n", events.size(),
                  back.size());
     std::abort();

@@ -16,8 +16,7 @@ class ChunkedFile {
   static constexpr size_t kDefaultChunkBytes = size_t{1} << 20;
 
   // Throws evtraj::Error naming the file if it is missing or unreadable.
-  explicit ChunkedFile(const std::filesystem::path& path,
-                       size_t chunk_bytes = kDefaultChunkBytes);
+  explicit ChunkedFile(const std::filesystem::path& path, size_t chunk_bytes = kDefaultChunkBytes);
   ~ChunkedFile();
   ChunkedFile(const ChunkedFile&) = delete;
   ChunkedFile& operator=(const ChunkedFile&) = delete;
@@ -45,9 +44,7 @@ class ChunkedFile {
   bool eof_ = false;
 };
 
-inline uint16_t LoadLe16(const uint8_t* p) {
-  return static_cast<uint16_t>(p[0] | (p[1] << 8));
-}
+inline uint16_t LoadLe16(const uint8_t* p) { return static_cast<uint16_t>(p[0] | (p[1] << 8)); }
 inline uint32_t LoadLe32(const uint8_t* p) {
   return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
          (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);

@@ -3,9 +3,9 @@
 // x in bits 0-13, y in bits 14-27, polarity in bit 28. The 32-bit time wraps every 2^32 us.
 #include <algorithm>
 
-#include "evtraj/core/error.h"
 #include "decoder.h"
 #include "encoder.h"
+#include "evtraj/core/error.h"
 
 namespace evtraj::io {
 
@@ -61,8 +61,7 @@ class DatEncoder : public Encoder {
     out += static_cast<char>(kDatEventBytes);
   }
 
-  void Encode(std::span<const Event> events, const std::string& name,
-              std::string& out) override {
+  void Encode(std::span<const Event> events, const std::string& name, std::string& out) override {
     const size_t base = out.size();
     out.resize(base + events.size() * kDatEventBytes);
     char* p = out.data() + base;
@@ -74,8 +73,8 @@ class DatEncoder : public Encoder {
                      "cannot be read back; shift the times to start near 0");
         started_ = true;
       } else {
-        EVTRAJ_CHECK(e.t_us - last_t_us_ < int64_t{kDatWrapThreshold}, name, ": events at t=",
-                     last_t_us_, " and ", e.t_us,
+        EVTRAJ_CHECK(e.t_us - last_t_us_ < int64_t{kDatWrapThreshold}, name,
+                     ": events at t=", last_t_us_, " and ", e.t_us,
                      " us are 2^31 us or more apart: the .dat 32-bit time wrap would be "
                      "ambiguous");
       }

@@ -9,7 +9,8 @@ namespace {
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -27,9 +28,8 @@ void ParseFormatField(std::string_view value, int& width, int& height) {
   size_t pos = value.find(';');
   while (pos != std::string_view::npos) {
     const size_t next = value.find(';', pos + 1);
-    const std::string_view item = value.substr(pos + 1, next == std::string_view::npos
-                                                            ? std::string_view::npos
-                                                            : next - pos - 1);
+    const std::string_view item = value.substr(
+        pos + 1, next == std::string_view::npos ? std::string_view::npos : next - pos - 1);
     const size_t eq = item.find('=');
     if (eq != std::string_view::npos) {
       if (Trim(item.substr(0, eq)) == "width") width = ParseSide(item.substr(eq + 1));
@@ -83,8 +83,8 @@ PropheseeHeader ReadPropheseeHeader(ChunkedFile& file) {
 }
 
 void Decoder::OutsideSensor(const Event& e, uint64_t offset) const {
-  Fail(file_->name(), ": byte offset ", offset, ": event at (", e.x, ", ", e.y,
-       ") is outside the ", width_, "x", height_,
+  Fail(file_->name(), ": byte offset ", offset, ": event at (", e.x, ", ", e.y, ") is outside the ",
+       width_, "x", height_,
        " sensor, expected x < width and y < height (pass the sensor size if the header lacks it)");
 }
 

@@ -9,10 +9,10 @@
 #include <span>
 #include <string>
 
+#include "chunked_file.h"
 #include "evtraj/core/error.h"
 #include "evtraj/core/event.h"
 #include "evtraj/core/event_file.h"
-#include "chunked_file.h"
 
 namespace evtraj::io {
 

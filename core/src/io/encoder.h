@@ -17,8 +17,7 @@ class Encoder {
   // Appends the encoding of events that are time-ordered (also across calls), non-negative in
   // time and inside the sensor (EventWriter checks that). Throws evtraj::Error, naming
   // `name`, for an event the format cannot represent.
-  virtual void Encode(std::span<const Event> events, const std::string& name,
-                      std::string& out) = 0;
+  virtual void Encode(std::span<const Event> events, const std::string& name, std::string& out) = 0;
 };
 
 // Largest sensor side each format can address.

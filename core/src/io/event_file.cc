@@ -5,10 +5,10 @@
 #include <algorithm>
 #include <cctype>
 
-#include "evtraj/core/atomic_file.h"
-#include "evtraj/core/error.h"
 #include "decoder.h"
 #include "encoder.h"
+#include "evtraj/core/atomic_file.h"
+#include "evtraj/core/error.h"
 
 namespace evtraj {
 
@@ -60,8 +60,9 @@ EventFormat FormatFromHeader(const io::PropheseeHeader& header, const std::strin
   if (header.fields.count("Version") || header.fields.count("Width") ||
       header.fields.count("Data") || extension == ".dat")
     return EventFormat::kDat;
-  Fail(name, ": cannot tell the format from the header (no '% evt' or '% format' line of a .raw "
-             "file, no '% Version' line of a .dat file); pass the format explicitly");
+  Fail(name,
+       ": cannot tell the format from the header (no '% evt' or '% format' line of a .raw "
+       "file, no '% Version' line of a .dat file); pass the format explicitly");
 }
 
 }  // namespace
@@ -140,7 +141,8 @@ EventReader::EventReader(const std::filesystem::path& path, const ReadOptions& o
     width = options.width;
     height = options.height;
     info_.size_source = "options";
-  } else if (raw && plugin != header.fields.end() && SizeFromPlugin(plugin->second, width, height)) {
+  } else if (raw && plugin != header.fields.end() &&
+             SizeFromPlugin(plugin->second, width, height)) {
     info_.size_source = "plugin_name " + plugin->second;
   } else {
     EVTRAJ_CHECK(!raw, name,
@@ -222,10 +224,10 @@ class EventWriter::Encoder {
     while (!events.empty()) {
       const auto batch = events.first(std::min(kBatch, events.size()));
       for (const Event& e : batch) {
-        EVTRAJ_CHECK(e.t_us >= 0 && e.t_us >= last_t_us_, name_, ": event ", count_, " at t=",
-                     e.t_us, " us, expected non-negative, non-decreasing timestamps");
-        EVTRAJ_CHECK(e.x < width_ && e.y < height_, name_, ": event ", count_, " at (", e.x,
-                     ", ", e.y, ") is outside the ", width_, "x", height_, " sensor");
+        EVTRAJ_CHECK(e.t_us >= 0 && e.t_us >= last_t_us_, name_, ": event ", count_,
+                     " at t=", e.t_us, " us, expected non-negative, non-decreasing timestamps");
+        EVTRAJ_CHECK(e.x < width_ && e.y < height_, name_, ": event ", count_, " at (", e.x, ", ",
+                     e.y, ") is outside the ", width_, "x", height_, " sensor");
         last_t_us_ = e.t_us;
         ++count_;
       }
@@ -267,15 +269,13 @@ void EventWriter::Write(std::span<const Event> events) { encoder_->Write(events)
 
 void EventWriter::Commit() { encoder_->Commit(); }
 
-void WriteEvents(const std::filesystem::path& path, const EventPacket& events,
-                 EventFormat format) {
+void WriteEvents(const std::filesystem::path& path, const EventPacket& events, EventFormat format) {
   EventWriter writer(path, format, events.width(), events.height());
   writer.Write(events.events());
   writer.Commit();
 }
 
-EventFileSummary SummarizeEventFile(const std::filesystem::path& path,
-                                    const ReadOptions& options) {
+EventFileSummary SummarizeEventFile(const std::filesystem::path& path, const ReadOptions& options) {
   EventReader reader(path, options);
   EventFileSummary s;
   s.info = reader.info();

@@ -3,9 +3,9 @@
 //   EVT_TIME_HIGH 0x8: t[33:6] in bits 0-27
 //   EXT_TRIGGER 0xA, OTHERS 0xE, CONTINUED 0xF: carry no CD event, skipped
 // Layout checked against openeb's EVT2Decoder/Evt2Encoder and expelliarmus' evt2.c.
-#include "evtraj/core/error.h"
 #include "decoder.h"
 #include "encoder.h"
+#include "evtraj/core/error.h"
 
 namespace evtraj::io {
 
@@ -50,8 +50,8 @@ class Evt2Decoder : public Decoder {
           base_us_ = static_cast<int64_t>((loops_ << 34) | (uint64_t{th} << 6));
         } else if (type != kExtTrigger && type != kOthers && type != kContinued) {
           Fail(file_->name(), ": byte offset ", file_->offset() + i * 4,
-               ": unknown EVT 2.0 event type 0x", std::hex, type, std::dec,
-               " in word 0x", std::hex, w, std::dec,
+               ": unknown EVT 2.0 event type 0x", std::hex, type, std::dec, " in word 0x", std::hex,
+               w, std::dec,
                ", expected CD_OFF 0x0, CD_ON 0x1, EVT_TIME_HIGH 0x8, EXT_TRIGGER 0xA, OTHERS 0xE "
                "or CONTINUED 0xF");
         }
@@ -73,8 +73,8 @@ class Evt2Encoder : public Encoder {
   void Header(int width, int height, std::string& out) override {
     // the keys Metavision writes (no date: identical events give identical bytes)
     const std::string w = std::to_string(width), h = std::to_string(height);
-    out += "% evt 2.0\n% format EVT2;height=" + h + ";width=" + w + "\n% geometry " + w + "x" +
-           h + "\n% end\n";
+    out += "% evt 2.0\n% format EVT2;height=" + h + ";width=" + w + "\n% geometry " + w + "x" + h +
+           "\n% end\n";
   }
 
   void Encode(std::span<const Event> events, const std::string&, std::string& out) override {

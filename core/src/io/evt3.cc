@@ -10,9 +10,9 @@
 #include <algorithm>
 #include <bit>
 
-#include "evtraj/core/error.h"
 #include "decoder.h"
 #include "encoder.h"
+#include "evtraj/core/error.h"
 
 namespace evtraj::io {
 
@@ -145,8 +145,8 @@ class Evt3Encoder : public Encoder {
  public:
   void Header(int width, int height, std::string& out) override {
     const std::string w = std::to_string(width), h = std::to_string(height);
-    out += "% evt 3.0\n% format EVT3;height=" + h + ";width=" + w + "\n% geometry " + w + "x" +
-           h + "\n% end\n";
+    out += "% evt 3.0\n% format EVT3;height=" + h + ";width=" + w + "\n% geometry " + w + "x" + h +
+           "\n% end\n";
   }
 
   void Encode(std::span<const Event> events, const std::string&, std::string& out) override {

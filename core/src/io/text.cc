@@ -7,9 +7,9 @@
 #include <cmath>
 #include <string_view>
 
-#include "evtraj/core/error.h"
 #include "decoder.h"
 #include "encoder.h"
+#include "evtraj/core/error.h"
 
 namespace evtraj::io {
 
@@ -100,8 +100,8 @@ class TextDecoder : public Decoder {
       nl = std::memchr(file_->data(), '\n', avail);
       if (avail == 0) return false;
       EVTRAJ_CHECK(nl != nullptr || avail < file_->chunk_bytes(), file_->name(), ":", line_,
-                   " (byte offset ", file_->offset(), "): line longer than ",
-                   file_->chunk_bytes(), " bytes, expected \"t x y p\" lines");
+                   " (byte offset ", file_->offset(), "): line longer than ", file_->chunk_bytes(),
+                   " bytes, expected \"t x y p\" lines");
     }
     const auto* begin = reinterpret_cast<const char*>(file_->data());
     const size_t length = nl ? static_cast<const char*>(nl) - begin : avail;
@@ -130,8 +130,8 @@ class TextDecoder : public Decoder {
   }
 
   [[noreturn]] void Bad(std::string_view line, const char* expected) const {
-    Fail(file_->name(), ":", line_, " (byte offset ", file_->offset(), "): \"",
-         line.substr(0, 80), "\": expected ", expected);
+    Fail(file_->name(), ":", line_, " (byte offset ", file_->offset(), "): \"", line.substr(0, 80),
+         "\": expected ", expected);
   }
 
   void ParseEvent(std::string_view line, Event& e) {
