@@ -1,0 +1,318 @@
+#include "report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "evtraj/core/atomic_file.h"
+#include "evtraj/core/model_file.h"
+#include "evtraj/core/predictor.h"
+#include "evtraj/core/sampler.h"
+#include "evtraj/core/windows.h"
+#include "evtraj/plot/line_plot.h"
+#include "evtraj/plot/trajectory_plot.h"
+
+namespace evtraj::study {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+// The paper's Table 1 (Hz) and headline figures of Sec. IV-B.
+constexpr double kPaperSpatialD2Px = 7.52;
+constexpr double kPaperFixed200HzPx = 10.08;
+
+const char* kPredictors[] = {"lstm", "constant_velocity", "ballistic"};
+const char* kPredictorNames[] = {"LSTM", "constant velocity", "ballistic + bounce"};
+
+std::string Fmt(double x, int digits = 2) {
+  if (!std::isfinite(x)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+double Metric(const json& run, const char* set, const char* predictor, const char* metric) {
+  if (!run.contains(set) || !run[set].contains(predictor)) return NAN;
+  return run[set][predictor][metric].get<double>();
+}
+
+std::string ErrorCells(const json& run, const char* set) {
+  std::string out;
+  for (const char* p : kPredictors) {
+    out += " " + Fmt(Metric(run, set, p, "spatial_rmse_px")) + " / " +
+           Fmt(Metric(run, set, p, "temporal_rmse_ms")) + " |";
+  }
+  return out;
+}
+
+// Line plot of spatial (or temporal) RMSE against a run parameter, one series per predictor.
+void SweepPlot(const json& results, const std::string& figure, const char* x_field,
+               const std::string& x_label, const char* metric, const std::string& y_label,
+               const std::string& title, const fs::path& path) {
+  plot::LinePlot p;
+  p.title = title;
+  p.x_axis.label = x_label;
+  p.y_axis.label = y_label;
+  for (size_t k = 0; k < 3; ++k) {
+    plot::Series s;
+    s.name = kPredictorNames[k];
+    for (const auto& label : results["figures"][figure]) {
+      const json& run = results["runs"][label.get<std::string>()];
+      const double y = Metric(run, "test", kPredictors[k], metric);
+      if (!std::isfinite(y)) continue;
+      s.x.push_back(run[x_field].get<double>());
+      s.y.push_back(y);
+    }
+    if (!s.x.empty()) p.series.push_back(std::move(s));
+  }
+  if (!p.series.empty()) plot::WritePng(path, p);
+}
+
+// Fig. 5a: spatial RMSE against the mean sampling rate, fixed-rate F against spatial D.
+void StrategyPlot(const json& results, const fs::path& path) {
+  plot::LinePlot p;
+  p.title = "Spatial RMSE vs mean sampling rate (same time windows)";
+  p.x_axis.label = "mean sampling rate (Hz)";
+  p.y_axis.label = "spatial RMSE (px)";
+  const char* strategies[] = {"spatial", "fixed"};
+  const char* names[] = {"spatial (D px)", "fixed-rate (F ms)"};
+  for (size_t k = 0; k < 3; ++k) {
+    for (int s = 0; s < 2; ++s) {
+      plot::Series series;
+      series.name = std::string(kPredictorNames[k]) + ", " + names[s];
+      series.color = plot::PaletteColor(2 * k + s);
+      series.marker = s == 0 ? plot::Marker::kCircle : plot::Marker::kSquare;
+      std::vector<std::pair<double, double>> points;
+      for (const auto& label : results["figures"]["fig5a"]) {
+        const json& run = results["runs"][label.get<std::string>()];
+        if (run["strategy"] != strategies[s]) continue;
+        const double y = Metric(run, "test", kPredictors[k], "spatial_rmse_px");
+        if (std::isfinite(y)) points.push_back({run["rates"]["mean_hz"].get<double>(), y});
+      }
+      std::sort(points.begin(), points.end());
+      for (auto [x, y] : points) {
+        series.x.push_back(x);
+        series.y.push_back(y);
+      }
+      if (k > 0) series.line_width_px = 1;
+      if (!series.x.empty()) p.series.push_back(std::move(series));
+    }
+  }
+  if (!p.series.empty()) plot::WritePng(path, p);
+}
+
+// Table 1 as a plot: mean ± std rate per D, synthetic, recorded and the paper.
+void RatePlot(const json& results, const fs::path& path) {
+  plot::LinePlot p;
+  p.title = "Computational rate of spatial sampling (Table 1)";
+  p.x_axis.label = "spatial step D (px)";
+  p.y_axis.label = "rate (Hz), mean +- std over trajectories";
+  auto add = [&](const json& table, const std::string& name, bool paper) {
+    plot::Series s;
+    s.name = name;
+    for (const auto& row : table["rows"]) {
+      if (row["strategy"] != "spatial") continue;
+      const double mean = paper ? row["paper_mean_hz"].get<double>() : row["mean_hz"].get<double>();
+      if (paper && mean == 0) continue;
+      s.x.push_back(row["D_px"].get<double>());
+      s.y.push_back(mean);
+      s.y_std.push_back(paper ? row["paper_std_hz"].get<double>() : row["std_hz"].get<double>());
+    }
+    if (!s.x.empty()) p.series.push_back(std::move(s));
+  };
+  add(results["rates"]["synthetic"], "synthetic", false);
+  if (results["rates"].contains("recorded")) add(results["rates"]["recorded"], "recorded", false);
+  add(results["rates"]["synthetic"], "paper", true);
+  plot::WritePng(path, p);
+}
+
+// Fig. 5b: the sampling rate over time of one trajectory, for each D (rate = samples in a
+// sliding 40 ms window, every 5 ms).
+void RateOverTimePlot(const BenchConfig& config, const Track& track, const fs::path& path) {
+  if (track.size() < 2) return;
+  plot::LinePlot p;
+  p.title = "Spatial sampling rate over time (one trajectory)";
+  p.x_axis.label = "time (ms)";
+  p.y_axis.label = "sampling rate (Hz), 40 ms sliding window";
+  constexpr int64_t kWindowUs = 40'000, kStepUs = 5'000;
+  for (double d : config.sampling.spatial_d_px) {
+    SamplerOptions o;
+    o.strategy = SamplingStrategy::kSpatial;
+    o.distance_px = d;
+    const Track sampled = SampleTrack(track, o);
+    plot::Series s;
+    s.name = "D = " + Fmt(d, 0) + " px";
+    s.marker = plot::Marker::kNone;
+    size_t lo = 0, hi = 0;
+    for (int64_t t = track.front().t_us + kWindowUs; t <= track.back().t_us; t += kStepUs) {
+      while (hi < sampled.size() && sampled[hi].t_us < t) ++hi;
+      while (lo < hi && sampled[lo].t_us < t - kWindowUs) ++lo;
+      s.x.push_back((t - track.front().t_us) / 1e3);
+      s.y.push_back(static_cast<double>(hi - lo) / (kWindowUs / 1e6));
+    }
+    if (!s.x.empty()) p.series.push_back(std::move(s));
+  }
+  if (!p.series.empty()) plot::WritePng(path, p);
+}
+
+// Fig. 3: a test trajectory with three asynchronous queries of the main model.
+void TrajectoryFigure(const json& results, const Track& track, const fs::path& main_run_dir,
+                      const fs::path& path) {
+  const json& run = results["runs"][results["main_run"].get<std::string>()];
+  SamplerOptions o;
+  o.strategy = ParseStrategyName(run["strategy"].get<std::string>());
+  o.distance_px = run["parameter"].get<double>();
+  const Track sampled = SampleTrack(track, o);
+  WindowOptions w;
+  w.w_in = run["w_in"].get<int>();
+  w.w_out = run["w_out"].get<int>();
+  const WindowSet windows = MakeWindows({sampled}, w);
+  if (windows.size() == 0) return;
+  const Seq2SeqModel model = LoadModel(main_run_dir / "model");
+  const std::vector<double> predictions = PredictWindows(model, windows);
+  plot::TrajectoryPlot p;
+  p.title = "Test trajectory: input (green), LSTM prediction (purple), ground truth (black)";
+  const int64_t t0 = sampled.front().t_us;
+  for (const auto& q : sampled) p.trajectory.push_back({(q.t_us - t0) / 1e3, q.u_px, q.v_px});
+  const size_t per = static_cast<size_t>(w.w_out) * 3;
+  for (size_t k : {windows.size() / 6, windows.size() / 2, 5 * windows.size() / 6}) {
+    plot::TrajectoryQuery query = plot::QueryFromWindow(
+        windows, k, std::span<const double>(predictions.data() + k * per, per));
+    for (auto* points : {&query.input, &query.prediction, &query.truth})
+      for (auto& pt : *points) pt.t_ms -= t0 / 1e3;
+    p.queries.push_back(std::move(query));
+  }
+  plot::WritePng(path, p);
+}
+
+std::string RateTableMarkdown(const json& table) {
+  std::ostringstream md;
+  md << "| strategy | measured mean ± std (Hz) | paper (Hz) | trajectories |\n|---|---|---|---|\n";
+  for (const auto& row : table["rows"]) {
+    const bool raw = row["strategy"] == "raw";
+    md << "| " << (raw ? std::string("raw") : "D = " + Fmt(row["D_px"].get<double>(), 0) + " px")
+       << " | " << Fmt(row["mean_hz"].get<double>(), 0) << " ± " << Fmt(row["std_hz"].get<double>(), 0)
+       << " | "
+       << (row["paper_mean_hz"].get<double>() > 0
+               ? Fmt(row["paper_mean_hz"].get<double>(), 0) + " ± " +
+                     Fmt(row["paper_std_hz"].get<double>(), 0)
+               : "")
+       << " | " << row["trajectories"].get<int64_t>() << " |\n";
+  }
+  return md.str();
+}
+
+}  // namespace
+
+void WriteReport(const BenchConfig& config, const json& results, const std::vector<Track>& tracks,
+                 const fs::path& main_run_dir, const fs::path& results_dir) {
+  // Plots.
+  RatePlot(results, results_dir / "table1_rates.png");
+  SweepPlot(results, "fig4a", "w_out", "w_out (predicted samples)", "spatial_rmse_px",
+            "spatial RMSE (px)", "Fig. 4a: spatial RMSE vs w_out (w_in = " +
+                                     std::to_string(config.windows.w_in) + ")",
+            results_dir / "fig4a_spatial.png");
+  SweepPlot(results, "fig4a", "w_out", "w_out (predicted samples)", "temporal_rmse_ms",
+            "temporal RMSE (ms)", "Fig. 4a: temporal RMSE vs w_out", results_dir / "fig4a_temporal.png");
+  SweepPlot(results, "fig4b", "w_in", "w_in (input samples)", "spatial_rmse_px",
+            "spatial RMSE (px)", "Fig. 4b: spatial RMSE vs w_in (w_out = " +
+                                     std::to_string(config.windows.w_out) + ")",
+            results_dir / "fig4b_spatial.png");
+  SweepPlot(results, "fig4b", "w_in", "w_in (input samples)", "temporal_rmse_ms",
+            "temporal RMSE (ms)", "Fig. 4b: temporal RMSE vs w_in", results_dir / "fig4b_temporal.png");
+  StrategyPlot(results, results_dir / "fig5a_strategies.png");
+  const json& main_run = results["runs"][results["main_run"].get<std::string>()];
+  const auto& test_throws = main_run["split"]["test"];
+  const int first_test = test_throws.empty() ? 0 : test_throws[0].get<int>();
+  if (first_test < static_cast<int>(tracks.size())) {
+    RateOverTimePlot(config, tracks[first_test], results_dir / "fig5b_rate_over_time.png");
+    TrajectoryFigure(results, tracks[first_test], main_run_dir, results_dir / "fig3_trajectory.png");
+  }
+
+  // report.md
+  std::ostringstream md;
+  md << "# evtraj study `" << config.name << "`\n\n"
+     << "Generated by `evtraj bench --config " << config.source.filename().string()
+     << "` (evtraj " << results["program_version"].get<std::string>() << "). "
+     << config.dataset.throws << " throws" << (config.dataset.flips ? " (+ x-flips)" : "")
+     << ", seed " << config.dataset.seed << ", "
+     << (config.emulation.enabled ? "ROI tracker on emulated ATIS events"
+                                  : "projected ground truth as tracker output")
+     << ", " << config.training.epochs << " epochs, batch " << config.training.batch << ", Adam "
+     << config.training.learning_rate << ", hidden " << config.training.hidden << ", decoder `"
+     << config.training.decoder << "`.\n\n";
+  if (results["track"].contains("tracker_error_mean_px")) {
+    md << "Tracker error against the projected ground truth: mean "
+       << Fmt(results["track"]["tracker_error_mean_px"].get<double>()) << " px, p95 "
+       << Fmt(results["track"]["tracker_error_p95_px"].get<double>()) << " px.\n\n";
+  }
+  md << "## Table 1: computational rate\n\n" << RateTableMarkdown(results["rates"]["synthetic"]);
+  if (results["rates"].contains("recorded"))
+    md << "\nRecorded trajectories:\n\n" << RateTableMarkdown(results["rates"]["recorded"]);
+  md << "\n![rates](table1_rates.png)\n\n";
+
+  md << "## Spatial vs fixed-rate sampling (Fig. 5a)\n\n"
+     << "Same time spans for every strategy: w_in ≈ " << config.sampling.input_window_ms
+     << " ms and w_out ≈ " << config.sampling.output_window_ms
+     << " ms of samples at its mean rate. Cells: spatial RMSE px / temporal RMSE ms on the "
+        "synthetic test split.\n\n"
+     << "| strategy | mean rate (Hz) | w_in | w_out | LSTM | constant velocity | ballistic + bounce |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  auto row = [&](const json& run) {
+    md << "| " << run["strategy"].get<std::string>() << " "
+       << (run["strategy"] == "spatial" ? "D = " : "F = ") << Fmt(run["parameter"].get<double>(), 0)
+       << (run["strategy"] == "spatial" ? " px" : " ms") << " | "
+       << Fmt(run["rates"]["mean_hz"].get<double>(), 0) << " | " << run["w_in"].get<int>() << " | "
+       << run["w_out"].get<int>() << " |" << ErrorCells(run, "test") << "\n";
+  };
+  for (const auto& label : results["figures"]["fig5a"]) row(results["runs"][label.get<std::string>()]);
+  md << "\nPaper: " << kPaperSpatialD2Px << " px at D = 2 px against " << kPaperFixed200HzPx
+     << " px at 200 Hz (F = 5 ms).\n\n![fig5a](fig5a_strategies.png)\n\n"
+     << "![fig5b](fig5b_rate_over_time.png)\n\n";
+
+  for (const char* fig : {"fig4a", "fig4b"}) {
+    if (results["figures"][fig].empty()) continue;
+    md << "## " << (fig == std::string("fig4a") ? "Fig. 4a: RMSE vs w_out" : "Fig. 4b: RMSE vs w_in")
+       << " (spatial D = " << Fmt(config.windows.sweep_d_px, 0) << " px)\n\n"
+       << "| w_in | w_out | LSTM | constant velocity | ballistic + bounce |\n|---|---|---|---|---|\n";
+    for (const auto& label : results["figures"][fig]) {
+      const json& run = results["runs"][label.get<std::string>()];
+      md << "| " << run["w_in"].get<int>() << " | " << run["w_out"].get<int>() << " |"
+         << ErrorCells(run, "test") << "\n";
+    }
+    md << "\n![" << fig << "](" << fig << "_spatial.png) ![" << fig << "](" << fig
+       << "_temporal.png)\n\n";
+  }
+
+  md << "## Main run `" << results["main_run"].get<std::string>() << "`\n\n"
+     << "| test set | LSTM | constant velocity | ballistic + bounce |\n|---|---|---|---|\n"
+     << "| synthetic |" << ErrorCells(main_run, "test") << "\n";
+  if (main_run.contains("recorded"))
+    md << "| recorded (all 70, model trained on synthetic) |" << ErrorCells(main_run, "recorded") << "\n";
+  md << "\n![fig3](fig3_trajectory.png)\n\n";
+  if (results.contains("sim_to_real")) {
+    const json& gap = results["sim_to_real"];
+    md << "## Sim-to-real gap (held-out recorded trajectories)\n\n"
+       << "| model | spatial RMSE (px) | temporal RMSE (ms) |\n|---|---|---|\n"
+       << "| trained on synthetic | "
+       << Fmt(Metric(gap, "trained_on_synthetic", "lstm", "spatial_rmse_px")) << " | "
+       << Fmt(Metric(gap, "trained_on_synthetic", "lstm", "temporal_rmse_ms")) << " |\n"
+       << "| trained on recorded | "
+       << Fmt(Metric(gap, "trained_on_recorded", "lstm", "spatial_rmse_px")) << " | "
+       << Fmt(Metric(gap, "trained_on_recorded", "lstm", "temporal_rmse_ms")) << " |\n"
+       << "| constant velocity | "
+       << Fmt(Metric(gap, "trained_on_recorded", "constant_velocity", "spatial_rmse_px")) << " | "
+       << Fmt(Metric(gap, "trained_on_recorded", "constant_velocity", "temporal_rmse_ms")) << " |\n"
+       << "| ballistic + bounce | "
+       << Fmt(Metric(gap, "trained_on_recorded", "ballistic", "spatial_rmse_px")) << " | "
+       << Fmt(Metric(gap, "trained_on_recorded", "ballistic", "temporal_rmse_ms")) << " |\n\n";
+  }
+  md << "## Stage timings (s)\n\n| stage | seconds |\n|---|---|\n";
+  for (const auto& [stage, seconds] : results["timings_s"].items())
+    md << "| " << stage << " | " << Fmt(seconds.get<double>(), 1) << " |\n";
+  WriteFileAtomic(results_dir / "report.md", md.str());
+}
+
+}  // namespace evtraj::study

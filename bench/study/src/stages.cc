@@ -1,0 +1,385 @@
+#include "stages.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "evtraj/core/baselines.h"
+#include "evtraj/core/error.h"
+#include "evtraj/core/event_file.h"
+#include "evtraj/core/metrics.h"
+#include "evtraj/core/model_file.h"
+#include "evtraj/core/predictor.h"
+#include "evtraj/core/progress.h"
+#include "evtraj/core/rates.h"
+#include "evtraj/core/sampler.h"
+#include "evtraj/core/tracker.h"
+#include "evtraj/core/trainer.h"
+#include "evtraj/core/windows.h"
+#include "evtraj/emulator/emulation.h"
+#include "evtraj/scene/scene.h"
+#include "evtraj/sim/dataset.h"
+
+namespace evtraj::study {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+// Bumped when a stage's code changes what it writes, so old cache entries are not reused.
+constexpr int kSimulateStageVersion = 1;
+constexpr int kTrackStageVersion = 1;
+constexpr int kTrainStageVersion = 1;
+constexpr int kRecordedStageVersion = 1;
+
+std::string TrajectoryName(int64_t i, const char* extension) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "trajectory_%06lld%s", static_cast<long long>(i), extension);
+  return buf;
+}
+
+StageOutput RunCached(const StageContext& context, StageKey key,
+                      const std::function<json(const fs::path&)>& run) {
+  StageOutput out;
+  const auto start = std::chrono::steady_clock::now();
+  out.summary = context.cache->Run(key, run, &out.reused);
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.dir = context.cache->Dir(key);
+  out.key = std::move(key);
+  if (!context.quiet) {
+    std::fprintf(stderr, "stage %s %s: %s in %.1f s\n", out.key.stage.c_str(),
+                 out.key.hash.c_str(), out.reused ? "reused" : "done", out.seconds);
+  }
+  return out;
+}
+
+json ErrorsToJson(const PredictionErrors& e) {
+  return {{"spatial_rmse_px", e.spatial_rmse_px},
+          {"temporal_rmse_ms", e.temporal_rmse_ms},
+          {"final_spatial_rmse_px", e.final_spatial_rmse_px},
+          {"final_temporal_rmse_ms", e.final_temporal_rmse_ms},
+          {"windows", e.windows}};
+}
+
+json RatesToJson(const RateStats& r) {
+  return {{"mean_hz", r.mean_hz},
+          {"std_hz", r.std_hz},
+          {"median_instant_hz", r.median_instant_hz},
+          {"trajectories", r.trajectories},
+          {"samples", r.samples}};
+}
+
+SamplerOptions ToSampler(const RunSpec& run) {
+  SamplerOptions s;
+  s.strategy = ParseStrategyName(run.strategy);
+  if (s.strategy == SamplingStrategy::kSpatial) s.distance_px = run.parameter;
+  if (s.strategy == SamplingStrategy::kFixedRate)
+    s.period_us = static_cast<int64_t>(std::llround(run.parameter * 1000.0));
+  s.Validate();
+  return s;
+}
+
+std::vector<Track> SampleAll(const std::vector<Track>& tracks, const SamplerOptions& sampler) {
+  std::vector<Track> out;
+  out.reserve(tracks.size());
+  for (const Track& t : tracks) out.push_back(SampleTrack(t, sampler));
+  return out;
+}
+
+// Predictions of the LSTM and of the baselines on one window set (original units).
+json EvaluateAll(const Seq2SeqModel* model, const WindowSet& set, const BaselinesConfig& baselines) {
+  json out = json::object();
+  if (set.size() == 0) return out;
+  if (model != nullptr) out["lstm"] = ErrorsToJson(EvaluateModel(*model, set));
+  if (baselines.enabled) {
+    out["constant_velocity"] = ErrorsToJson(ComputeErrors(set, PredictConstantVelocity(set)));
+    BallisticOptions ballistic;
+    ballistic.restitution = baselines.restitution;
+    out["ballistic"] = ErrorsToJson(ComputeErrors(set, PredictBallistic(set, ballistic)));
+  }
+  return out;
+}
+
+json TrainingToJson(const TrainSummary& s) {
+  return {{"ok", s.ok},
+          {"message", s.message},
+          {"epochs_done", s.epochs_done},
+          {"best_epoch", s.best_epoch},
+          {"best_val_loss", s.best_val_loss},
+          {"train_loss", s.train_loss},
+          {"val_loss", s.val_loss},
+          {"seconds", s.seconds},
+          {"windows_per_second", s.windows_per_second}};
+}
+
+TrainOptions ToTrainOptions(const StageContext& context, const StageKey& key) {
+  const TrainingConfig& c = context.config->training;
+  TrainOptions t;
+  t.epochs = c.epochs;
+  t.batch_windows = c.batch;
+  t.adam.learning_rate = c.learning_rate;
+  t.seed = c.seed;
+  t.threads = c.threads;
+  // Checkpoints live outside the stage directory, which an interrupted stage empties: an
+  // interrupted training resumes from its last epoch.
+  t.checkpoint_dir = context.cache->root() / "checkpoints" / (key.stage + "-" + key.hash);
+  t.resume = true;
+  t.quiet = context.quiet;
+  return t;
+}
+
+Seq2SeqModel NewModel(const TrainingConfig& c, int w_in, int w_out) {
+  Seq2SeqModel model;
+  model.shape.hidden_size = c.hidden;
+  model.shape.w_in = w_in;
+  model.shape.w_out = w_out;
+  model.shape.decoder = ParseDecoderInput(c.decoder);
+  return model;
+}
+
+json TrainingKey(const TrainingConfig& c) {
+  // Thread count is not part of the key: training results do not depend on it.
+  return {{"epochs", c.epochs}, {"batch", c.batch},   {"learning_rate", c.learning_rate},
+          {"hidden", c.hidden}, {"decoder", c.decoder}, {"seed", c.seed}};
+}
+
+}  // namespace
+
+std::string RunSpec::Label() const {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%s_%s%g_in%d_out%d", strategy.c_str(),
+                strategy == "spatial" ? "D" : "F", parameter, w_in, w_out);
+  return buf;
+}
+
+StageOutput SimulateStage(const StageContext& context) {
+  const BenchConfig& c = *context.config;
+  StageKey key = MakeStageKey("simulate", {{"scene", HashFile(c.scene)},
+                                           {"throws", c.dataset.throws},
+                                           {"seed", c.dataset.seed},
+                                           {"version", kSimulateStageVersion}});
+  return RunCached(context, std::move(key), [&](const fs::path& dir) {
+    sim::DatasetOptions o;
+    o.scene_path = c.scene;
+    o.out_dir = dir / "sim";
+    o.count = c.dataset.throws;
+    o.seed = c.dataset.seed;
+    o.threads = c.dataset.threads;
+    o.quiet = context.quiet;
+    const sim::DatasetSummary s = sim::SimulateDataset(o);
+    return json{{"trajectories", s.trajectories},
+                {"rejections", s.rejections},
+                {"mean_duration_in_view_s", s.mean_duration_in_view_s},
+                {"mean_bounces_in_view", s.mean_bounces_in_view},
+                {"mean_speed_pxps", s.mean_speed_pxps},
+                {"seconds", s.seconds}};
+  });
+}
+
+StageOutput TrackStage(const StageContext& context, const StageOutput& simulated) {
+  const BenchConfig& c = *context.config;
+  const TrackerOptions tracker;
+  json tracker_key = {{"roi_size_px", tracker.roi_size_px},
+                      {"events_per_update", tracker.events_per_update},
+                      {"window_events", tracker.window_events},
+                      {"max_event_age_us", tracker.max_event_age_us},
+                      {"min_events", tracker.min_events},
+                      {"lost_timeout_us", tracker.lost_timeout_us}};
+  StageKey key = MakeStageKey("track", {{"simulate", simulated.key.hash},
+                                        {"emulation", c.emulation.enabled},
+                                        {"tracker", tracker_key},
+                                        {"seed", c.dataset.seed},
+                                        {"version", kTrackStageVersion}});
+  return RunCached(context, std::move(key), [&](const fs::path& dir) {
+    const fs::path sim_dir = simulated.dir / "sim";
+    const fs::path tracks_dir = dir / "tracks";
+    fs::create_directories(tracks_dir);
+    const int64_t n = c.dataset.throws;
+    json summary = {{"emulation", c.emulation.enabled}};
+    if (!c.emulation.enabled) {
+      for (int64_t i = 0; i < n; ++i) {
+        WriteTrack(tracks_dir / TrajectoryName(i, ".csv"),
+                   ReadTrack(sim_dir / TrajectoryName(i, ".csv"), 0, /*in_view_only=*/true));
+      }
+      summary["trajectories"] = n;
+      return summary;
+    }
+    emulator::EmulateDirectoryOptions e;
+    e.in_dir = sim_dir;
+    e.out_dir = dir / "events";
+    e.format = EventFormat::kDat;
+    e.threads = c.dataset.threads;
+    e.seed = c.dataset.seed;
+    e.quiet = context.quiet;
+    e.program_version = context.program_version;
+    const emulator::EmulateDirectorySummary es = emulator::EmulateDirectory(e);
+    summary["events"] = es.events;
+    summary["frames"] = es.frames;
+    summary["simulated_seconds"] = es.simulated_seconds;
+    summary["emulate_seconds"] = es.wall_seconds;
+
+    // Track every trajectory's events and measure the error against the projected ground truth
+    // (interpolated at the tracker's times, while the ball is in view).
+    Progress progress("track", n, "traj", context.quiet);
+    std::vector<double> errors;
+    int64_t losses = 0, lost_trajectories = 0;
+    for (int64_t i = 0; i < n; ++i) {
+      const EventPacket events = ReadEvents(e.out_dir / TrajectoryName(i, ".dat"));
+      const TrackResult result = TrackEvents(events, tracker);
+      WriteTrack(tracks_dir / TrajectoryName(i, ".csv"), result.track);
+      losses += result.losses;
+      lost_trajectories += result.track.size() < 2 ? 1 : 0;
+      const Track truth = ReadTrack(e.out_dir / TrajectoryName(i, ".csv"), 0, true);
+      size_t k = 0;
+      for (const TrackPoint& p : result.track) {
+        while (k + 1 < truth.size() && truth[k + 1].t_us < p.t_us) ++k;
+        if (k + 1 >= truth.size() || truth[k].t_us > p.t_us) continue;
+        const double span = static_cast<double>(truth[k + 1].t_us - truth[k].t_us);
+        const double a = span > 0 ? (p.t_us - truth[k].t_us) / span : 0.0;
+        const double u = truth[k].u_px + a * (truth[k + 1].u_px - truth[k].u_px);
+        const double v = truth[k].v_px + a * (truth[k + 1].v_px - truth[k].v_px);
+        errors.push_back(std::hypot(p.u_px - u, p.v_px - v));
+      }
+      progress.Advance();
+    }
+    progress.Finish();
+    double mean = 0;
+    for (double x : errors) mean += x;
+    mean = errors.empty() ? 0 : mean / errors.size();
+    std::sort(errors.begin(), errors.end());
+    const double p95 = errors.empty() ? 0 : errors[static_cast<size_t>(0.95 * (errors.size() - 1))];
+    summary["trajectories"] = n;
+    summary["tracker_error_mean_px"] = mean;
+    summary["tracker_error_p95_px"] = p95;
+    summary["tracker_points_compared"] = errors.size();
+    summary["tracker_losses"] = losses;
+    summary["trajectories_without_track"] = lost_trajectories;
+    return summary;
+  });
+}
+
+std::vector<Track> LoadTracks(const StageOutput& tracked, int64_t count) {
+  std::vector<Track> tracks;
+  tracks.reserve(static_cast<size_t>(count));
+  for (int64_t i = 0; i < count; ++i)
+    tracks.push_back(ReadTrack(tracked.dir / "tracks" / TrajectoryName(i, ".csv")));
+  return tracks;
+}
+
+StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
+                       const std::vector<Track>& tracks, const std::vector<Track>& recorded,
+                       const std::string& recorded_hash, const RunSpec& run) {
+  const BenchConfig& c = *context.config;
+  const SamplerOptions sampler = ToSampler(run);
+  json key_json = {{"tracks", tracked.key.hash},
+                   {"strategy", run.strategy},
+                   {"parameter", run.parameter},
+                   {"w_in", run.w_in},
+                   {"w_out", run.w_out},
+                   {"train_fraction", c.split.train_fraction()},
+                   {"validation_fraction", c.split.validation_fraction()},
+                   {"flips", c.dataset.flips},
+                   {"training", TrainingKey(c.training)},
+                   {"baselines", {{"enabled", c.baselines.enabled},
+                                  {"restitution", c.baselines.restitution}}},
+                   {"recorded", recorded_hash},
+                   {"version", kTrainStageVersion}};
+  StageKey key = MakeStageKey("train", std::move(key_json));
+  const TrainOptions train_options = ToTrainOptions(context, key);
+  return RunCached(context, std::move(key), [&](const fs::path& dir) {
+    const std::vector<Track> sampled = SampleAll(tracks, sampler);
+    DatasetOptions d;
+    d.windows.w_in = run.w_in;
+    d.windows.w_out = run.w_out;
+    d.split.train_fraction = c.split.train_fraction();
+    d.split.validation_fraction = c.split.validation_fraction();
+    d.split.seed = c.training.seed;
+    d.flip_x = c.dataset.flips;
+    const Dataset dataset = BuildDataset(sampled, d);
+    EVTRAJ_CHECK(dataset.train.size() > 0, "run ", run.Label(),
+                 ": no training windows — the sampled trajectories are shorter than w_in + w_out + 1 = ",
+                 run.w_in + run.w_out + 1, " samples");
+
+    if (!context.quiet) {
+      std::fprintf(stderr, "run %s: %zu train / %zu validation / %zu test windows\n",
+                   run.Label().c_str(), dataset.train.size(), dataset.validation.size(),
+                   dataset.test.size());
+    }
+    Seq2SeqModel model = NewModel(c.training, run.w_in, run.w_out);
+    const TrainSummary trained = Train(dataset.train, dataset.validation, train_options, &model);
+    SaveModel(model, dir / "model");
+    // The stage is about to be marked complete: its checkpoint is no longer needed.
+    fs::remove_all(train_options.checkpoint_dir);
+
+    json summary = {{"label", run.Label()},
+                    {"strategy", run.strategy},
+                    {"parameter", run.parameter},
+                    {"w_in", run.w_in},
+                    {"w_out", run.w_out},
+                    {"rates", RatesToJson(ComputeRateStats(sampled))},
+                    {"windows", {{"train", dataset.train.size()},
+                                 {"validation", dataset.validation.size()},
+                                 {"test", dataset.test.size()}}},
+                    {"split", {{"train", dataset.split.train},
+                               {"validation", dataset.split.validation},
+                               {"test", dataset.split.test}}},
+                    {"training", TrainingToJson(trained)}};
+    summary["test"] = EvaluateAll(&model, dataset.test, c.baselines);
+    if (!recorded.empty()) {
+      const WindowSet rec = MakeWindows(SampleAll(recorded, sampler), d.windows);
+      summary["recorded"] = EvaluateAll(&model, rec, c.baselines);
+      summary["recorded_rates"] = RatesToJson(ComputeRateStats(SampleAll(recorded, sampler)));
+    }
+    return summary;
+  });
+}
+
+StageOutput RecordedStage(const StageContext& context, const StageOutput& synthetic_run,
+                          const std::vector<Track>& recorded, const std::string& recorded_hash,
+                          const RunSpec& run) {
+  const BenchConfig& c = *context.config;
+  const SamplerOptions sampler = ToSampler(run);
+  // The recorded set is small (70 throws): a larger test share keeps its RMSE meaningful.
+  SplitOptions split;
+  split.train_fraction = 0.7;
+  split.validation_fraction = 0.1;
+  split.seed = c.training.seed;
+  StageKey key = MakeStageKey("recorded", {{"synthetic_run", synthetic_run.key.hash},
+                                           {"recorded", recorded_hash},
+                                           {"train_fraction", split.train_fraction},
+                                           {"validation_fraction", split.validation_fraction},
+                                           {"flips", c.dataset.flips},
+                                           {"training", TrainingKey(c.training)},
+                                           {"version", kRecordedStageVersion}});
+  const TrainOptions train_options = ToTrainOptions(context, key);
+  return RunCached(context, std::move(key), [&](const fs::path& dir) {
+    DatasetOptions d;
+    d.windows.w_in = run.w_in;
+    d.windows.w_out = run.w_out;
+    d.split = split;
+    d.flip_x = c.dataset.flips;
+    const Dataset dataset = BuildDataset(SampleAll(recorded, sampler), d);
+    EVTRAJ_CHECK(dataset.train.size() > 0 && dataset.test.size() > 0,
+                 "recorded trajectories: too few windows for w_in + w_out = ", run.w_in + run.w_out);
+    Seq2SeqModel real = NewModel(c.training, run.w_in, run.w_out);
+    const TrainSummary trained = Train(dataset.train, dataset.validation, train_options, &real);
+    SaveModel(real, dir / "model");
+    fs::remove_all(train_options.checkpoint_dir);
+    const Seq2SeqModel synthetic = LoadModel(synthetic_run.dir / "model");
+    json summary = {{"label", run.Label()},
+                    {"split", {{"train", dataset.split.train},
+                               {"validation", dataset.split.validation},
+                               {"test", dataset.split.test}}},
+                    {"windows", {{"train", dataset.train.size()},
+                                 {"validation", dataset.validation.size()},
+                                 {"test", dataset.test.size()}}},
+                    {"training", TrainingToJson(trained)}};
+    summary["trained_on_recorded"] = EvaluateAll(&real, dataset.test, c.baselines);
+    summary["trained_on_synthetic"] = EvaluateAll(&synthetic, dataset.test, {false, 0.8});
+    return summary;
+  });
+}
+
+}  // namespace evtraj::study

@@ -1,0 +1,80 @@
+// End to end: a tiny study (projected ground truth, few throws, few epochs) runs every stage,
+// writes its results, reuses every stage on a rerun and redoes only what a changed option touches.
+#include "evtraj/study/study.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "evtraj/core/atomic_file.h"
+#include "evtraj/study/config.h"
+
+namespace evtraj::study {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+std::string TinyConfig(int epochs) {
+  return R"({
+    "name": "tiny",
+    "scene": ")" + (fs::path(EVTRAJ_SOURCE_DIR) / "scenes/icub_table.json").string() + R"(",
+    "dataset": {"throws": 8, "seed": 3, "flips": true, "threads": 2},
+    "split": {"train": 12, "validation": 2, "test": 2},
+    "emulation": {"enabled": false},
+    "windows": {"w_in": 10, "w_out": 15, "w_out_sweep": [], "w_in_sweep": [], "sweep_d_px": 4},
+    "sampling": {"spatial_d_px": [4], "fixed_f_ms": [10], "input_window_ms": 60, "output_window_ms": 90},
+    "training": {"epochs": )" + std::to_string(epochs) + R"(, "batch": 64, "learning_rate": 0.01,
+                 "hidden": 8, "decoder": "repeat", "seed": 1, "threads": 1},
+    "baselines": {"enabled": true, "restitution": 0.8},
+    "recorded": {"enabled": false}
+  })";
+}
+
+TEST(Study, RunsEndToEndAndReusesItsStages) {
+  const fs::path root = fs::temp_directory_path() / "evtraj_study_test";
+  fs::remove_all(root);
+  StudyOptions options;
+  options.cache_dir = root / "cache";
+  options.results_dir = root / "results";
+  options.quiet = true;
+
+  const BenchConfig config = ParseBenchConfig(TinyConfig(3), "tiny.json", root);
+  const json first = RunStudy(config, options);
+  // The main run (D = 4, 10 in, 15 out) and the two same-time-span runs of Fig. 5a.
+  ASSERT_TRUE(first["runs"].contains("spatial_D4_in10_out15"));
+  EXPECT_EQ(first["figures"]["fig5a"].size(), 2u);
+  for (const auto& [label, run] : first["runs"].items()) {
+    SCOPED_TRACE(label);
+    EXPECT_GT(run["windows"]["train"].get<int>(), 0);
+    EXPECT_GT(run["windows"]["test"].get<int>(), 0);
+    for (const char* p : {"lstm", "constant_velocity", "ballistic"}) {
+      const double e = run["test"][p]["spatial_rmse_px"].get<double>();
+      EXPECT_TRUE(std::isfinite(e) && e > 0) << p;
+    }
+  }
+  for (const char* f : {"results.json", "report.md", "table1_rates.png", "fig5a_strategies.png",
+                        "fig3_trajectory.png", "fig5b_rate_over_time.png"})
+    EXPECT_TRUE(fs::exists(options.results_dir / f)) << f;
+
+  // A rerun reuses every stage and gives the same numbers.
+  const json second = RunStudy(config, options);
+  EXPECT_EQ(second["runs"], first["runs"]);
+  auto complete_stages = [&] {
+    size_t n = 0;
+    for (const auto& s : StageCache(options.cache_dir).List()) n += s.complete ? 1 : 0;
+    return n;
+  };
+  const size_t stages = complete_stages();
+
+  // More epochs: simulate and track are reused, only the trainings are new.
+  const json third = RunStudy(ParseBenchConfig(TinyConfig(4), "tiny.json", root), options);
+  EXPECT_EQ(third["simulate"], first["simulate"]);
+  EXPECT_EQ(complete_stages(), stages + first["runs"].size());
+  EXPECT_NE(third["runs"]["spatial_D4_in10_out15"]["training"]["epochs_done"],
+            first["runs"]["spatial_D4_in10_out15"]["training"]["epochs_done"]);
+}
+
+}  // namespace
+}  // namespace evtraj::study
