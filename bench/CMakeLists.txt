@@ -6,6 +6,10 @@ add_executable(evtraj
   app/cmd_info.cc
   app/cmd_track.cc
   app/cmd_sample.cc
+  app/cmd_train.cc
+  app/cmd_evaluate.cc
+  app/cmd_predict.cc
+  app/cmd_bench.cc
 )
 target_include_directories(evtraj PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(evtraj PRIVATE evtraj::core CLI11::CLI11 evtraj_warnings)
@@ -38,19 +42,36 @@ target_include_directories(evtraj_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study
 target_compile_features(evtraj_study PUBLIC cxx_std_20)
 target_link_libraries(evtraj_study PUBLIC evtraj::core PRIVATE evtraj_warnings)
 
+# study driver: the whole pipeline of `evtraj bench` (knows every stage), report and plots.
+add_library(evtraj_study_driver
+  study/src/regression.cc
+  study/src/report.cc
+  study/src/stages.cc
+  study/src/study.cc
+)
+add_library(evtraj::study_driver ALIAS evtraj_study_driver)
+target_include_directories(evtraj_study_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study/include)
+target_link_libraries(evtraj_study_driver
+  PUBLIC evtraj::study evtraj::core
+  PRIVATE evtraj::sim evtraj::emulator evtraj::plot evtraj_warnings)
+target_link_libraries(evtraj PRIVATE evtraj::study_driver)
+
 if(EVTRAJ_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  # event files: events/s written and read per format
-  add_executable(evtraj_bench_io micro/event_file_benchmark.cc)
-  target_link_libraries(evtraj_bench_io PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
-  target_compile_definitions(evtraj_bench_io PRIVATE EVTRAJ_SHARED_DIR="${EVTRAJ_SHARED_DIR}")
   # sim: default-scene trajectories simulated per second, one thread
   add_executable(evtraj_bench_sim micro/sim_benchmark.cc)
   target_link_libraries(evtraj_bench_sim PRIVATE evtraj::sim benchmark::benchmark evtraj_warnings)
   target_compile_definitions(evtraj_bench_sim PRIVATE EVTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # event files: events/s written and read per format
+  add_executable(evtraj_bench_io micro/event_file_benchmark.cc)
+  target_link_libraries(evtraj_bench_io PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
+  target_compile_definitions(evtraj_bench_io PRIVATE EVTRAJ_SHARED_DIR="${EVTRAJ_SHARED_DIR}")
   # tracker: events tracked per second; samplers: tracker points per second
   add_executable(evtraj_bench_track micro/tracker_benchmark.cc)
   target_link_libraries(evtraj_bench_track PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
+  # LSTM: training windows/s (1 and 2 threads), GFLOP/s, asynchronous query latency
+  add_executable(evtraj_bench_lstm micro/lstm_benchmark.cc)
+  target_link_libraries(evtraj_bench_lstm PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
   # emulator: frames rendered/s, pixel-model frames/s and events/s, simulate->render->emulate chain
   add_executable(evtraj_bench_emulator micro/emulator_benchmark.cc)
   target_link_libraries(evtraj_bench_emulator PRIVATE evtraj::emulator evtraj::sim benchmark::benchmark evtraj_warnings)

@@ -64,3 +64,14 @@ evtraj_test(emulator/emulation LIBS evtraj::emulator evtraj::sim)
 evtraj_test(bench/plot LIBS evtraj::plot OpenCV::imgcodecs OpenCV::imgproc OpenCV::core)
 evtraj_test(bench/cache LIBS evtraj::study)
 evtraj_test(bench/config LIBS evtraj::study)
+evtraj_test(bench/regression LIBS evtraj::study_driver)
+evtraj_test(bench/study LIBS evtraj::study_driver)
+
+# The CI regression of RMSE: the `ci` study end to end (simulate, emulate, track, sample, train,
+# evaluate), compared with the committed baseline. Refresh deliberately with
+#   build/bench/evtraj bench --config bench/ci.json --write-baseline results/ci/baseline.json
+add_test(NAME bench_ci_regression
+  COMMAND evtraj bench --config bench/ci.json --cache ${CMAKE_BINARY_DIR}/ci-cache
+          --out ${CMAKE_BINARY_DIR}/ci-results --check results/ci/baseline.json --quiet
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(bench_ci_regression PROPERTIES LABELS "bench;ci" TIMEOUT 1800)

@@ -23,4 +23,17 @@ void AddSampleCommand(CLI::App& app);
 // `evtraj emulate` (cmd_emulate.cc): renderer + pixel model over a SIMDIR, a video or frames.
 void AddEmulateCommand(CLI::App& app);
 
+// `evtraj bench --config F` (cmd_bench.cc): a whole study, cached by stage, with the RMSE
+// regression check against a baseline.
+void AddBenchCommand(CLI::App& app);
+
+// `evtraj train` (cmd_train.cc): the seq2seq LSTM on sampled trajectories to a model folder.
+void AddTrainCommand(CLI::App& app);
+
+// `evtraj evaluate` (cmd_evaluate.cc): spatial/temporal RMSE of a model, as JSON.
+void AddEvaluateCommand(CLI::App& app);
+
+// `evtraj predict` (cmd_predict.cc): asynchronous predictions along one trajectory, as CSV.
+void AddPredictCommand(CLI::App& app);
+
 }  // namespace evtraj::app

@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
   evtraj::app::AddInfoCommand(app);
   evtraj::app::AddTrackCommand(app);
   evtraj::app::AddSampleCommand(app);
+  evtraj::app::AddTrainCommand(app);
+  evtraj::app::AddEvaluateCommand(app);
+  evtraj::app::AddPredictCommand(app);
+  evtraj::app::AddBenchCommand(app);
   app.get_formatter()->column_width(40);
 
   try {
