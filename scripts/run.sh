@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Quick start (1): install, build and run the main job on the default scene.
+# Quick start (1): install, build and run the main job — the `default` study (bench/default.json)
+# on the default scene: simulate, emulate, track, sample, train, evaluate; results in
+# results/default/ (results.json, report.md, plots). Extra arguments go to `evtraj bench`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/build.sh
-build/bench/evtraj simulate --scene scenes/icub_table.json --count 500 --seed 1 --out out/default/sim "$@"
+build/bench/evtraj bench --config bench/default.json "$@"
