@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fuzzes every event-file reader with libFuzzer (clang, ASan + UBSan) for a bounded time:
 #   scripts/fuzz.sh [SECONDS_PER_TARGET=60] [TARGETS...=dat evt2 evt3 text]
-# Builds in build-fuzz/. Seeds: heads of the recordings in ../shared/recorded/events/ and
+# Builds in build-fuzz/ (log: build-fuzz/build.log). Seeds: heads of the recordings in ../shared/recorded/events/ and
 # files written by our own writers. Crashes are saved as build-fuzz/fuzz/crash-<target>-*;
 # turn each into a regression test in tests/core/event_file_errors_test.cc.
 set -euo pipefail
@@ -11,10 +11,11 @@ shift || true
 targets=("${@:-dat evt2 evt3 text}")
 read -r -a targets <<< "${targets[*]}"
 
+mkdir -p build-fuzz
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DEVTRAJ_BUILD_FUZZERS=ON -DEVTRAJ_SANITIZE=ON -DEVTRAJ_BUILD_BENCHMARKS=OFF \
-  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link" > build-fuzz.log
-cmake --build build-fuzz -j2 --target $(printf 'fuzz_%s ' "${targets[@]}") >> build-fuzz.log
+  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link" > build-fuzz/build.log
+cmake --build build-fuzz -j2 --target $(printf 'fuzz_%s ' "${targets[@]}") >> build-fuzz/build.log
 
 work=build-fuzz/fuzz
 mkdir -p "$work"
