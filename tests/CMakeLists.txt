@@ -59,6 +59,7 @@ evtraj_test(sim/dataset LIBS evtraj::sim)
 evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)
 evtraj_test(emulator/renderer LIBS evtraj::render)
 evtraj_test(emulator/emulation LIBS evtraj::emulator evtraj::sim)
+evtraj_test(emulator/tracker_on_emulated LIBS evtraj::emulator evtraj::sim)
 
 # bench / end to end
 evtraj_test(bench/plot LIBS evtraj::plot OpenCV::imgcodecs OpenCV::imgproc OpenCV::core)

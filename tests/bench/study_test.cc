@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "evtraj/core/atomic_file.h"
+#include "evtraj/study/cache.h"
 #include "evtraj/study/config.h"
 
 namespace evtraj::study {
