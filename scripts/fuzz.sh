@@ -2,8 +2,9 @@
 # Fuzzes every event-file reader with libFuzzer (clang, ASan + UBSan) for a bounded time:
 #   scripts/fuzz.sh [SECONDS_PER_TARGET=60] [TARGETS...=dat evt2 evt3 text]
 # Builds in build-fuzz/ (log: build-fuzz/build.log). Seeds: the first 3000 bytes of the
-# recordings in ../shared/recorded/events/ and two small text files. Crashes are saved as build-fuzz/fuzz/crash-<target>-*;
-# turn each into a regression test in tests/core/event_file_errors_test.cc.
+# recordings in ../shared/recorded/events/ and two small text files. Crashes are saved as
+# build-fuzz/fuzz/crash-<target>-*; turn each into a regression test in
+# tests/core/event_file_errors_test.cc.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
