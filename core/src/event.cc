@@ -16,7 +16,9 @@ void EventPacket::Push(const Event& event) {
 }
 
 void EventPacket::Append(std::span<const Event> events) {
-  events_.reserve(events_.size() + events.size());
+  // Grow geometrically: an exact reserve per call would make chunk-by-chunk appends quadratic.
+  if (events_.capacity() < events_.size() + events.size())
+    events_.reserve(std::max(events_.size() + events.size(), 2 * events_.capacity()));
   for (const Event& e : events) Push(e);
 }
 
