@@ -36,6 +36,7 @@ endif()
 
 # core: tracker, samplers, windows
 evtraj_test(core/tracker LIBS evtraj::core)
+evtraj_test(core/tracker_recorded LIBS evtraj::core)
 evtraj_test(core/sampler LIBS evtraj::core)
 evtraj_test(core/windows LIBS evtraj::core)
 evtraj_test(core/recorded LIBS evtraj::core)
