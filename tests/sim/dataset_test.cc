@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <string>
+#include <unistd.h>
 
 #include "../shared_data.h"
 #include "evtraj/core/atomic_file.h"
@@ -17,7 +18,10 @@ namespace fs = std::filesystem;
 constexpr int64_t kCount = 12;
 
 fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("dataset_test_" + name);
+  // Per process: ctest runs each test case in its own process, in parallel, and every one of
+  // them makes its own reference run in SetUpTestSuite.
+  const fs::path dir = fs::path(::testing::TempDir()) /
+                       ("dataset_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }
