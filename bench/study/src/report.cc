@@ -11,6 +11,7 @@
 #include "evtraj/core/windows.h"
 #include "evtraj/plot/line_plot.h"
 #include "evtraj/plot/trajectory_plot.h"
+#include "stages.h"
 
 namespace evtraj::study {
 
@@ -161,10 +162,9 @@ void RateOverTimePlot(const BenchConfig& config, const Track& track, const fs::p
 void TrajectoryFigure(const json& results, const Track& track, const fs::path& main_run_dir,
                       const fs::path& path) {
   const json& run = results["runs"][results["main_run"].get<std::string>()];
-  SamplerOptions o;
-  o.strategy = ParseStrategyName(run["strategy"].get<std::string>());
-  o.distance_px = run["parameter"].get<double>();
-  const Track sampled = SampleTrack(track, o);
+  const RunSpec spec{run["strategy"].get<std::string>(), run["parameter"].get<double>(),
+                     run["w_in"].get<int>(), run["w_out"].get<int>()};
+  const Track sampled = SampleTrack(track, ToSampler(spec));
   WindowOptions w;
   w.w_in = run["w_in"].get<int>();
   w.w_out = run["w_out"].get<int>();

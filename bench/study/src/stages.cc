@@ -71,16 +71,6 @@ json RatesToJson(const RateStats& r) {
           {"samples", r.samples}};
 }
 
-SamplerOptions ToSampler(const RunSpec& run) {
-  SamplerOptions s;
-  s.strategy = ParseStrategyName(run.strategy);
-  if (s.strategy == SamplingStrategy::kSpatial) s.distance_px = run.parameter;
-  if (s.strategy == SamplingStrategy::kFixedRate)
-    s.period_us = static_cast<int64_t>(std::llround(run.parameter * 1000.0));
-  s.Validate();
-  return s;
-}
-
 std::vector<Track> SampleAll(const std::vector<Track>& tracks, const SamplerOptions& sampler) {
   std::vector<Track> out;
   out.reserve(tracks.size());
@@ -146,6 +136,17 @@ json TrainingKey(const TrainingConfig& c) {
 }
 
 }  // namespace
+
+SamplerOptions ToSampler(const RunSpec& run) {
+  SamplerOptions s;
+  s.strategy = ParseStrategyName(run.strategy);
+  if (s.strategy == SamplingStrategy::kSpatial) s.distance_px = run.parameter;
+  if (s.strategy == SamplingStrategy::kFixedRate)
+    s.period_us = static_cast<int64_t>(std::llround(run.parameter * 1000.0));
+  s.Validate();
+  return s;
+}
+
 
 std::string RunSpec::Label() const {
   char buf[96];

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "evtraj/core/sampler.h"
 #include "evtraj/core/track.h"
 #include "evtraj/study/cache.h"
 #include "evtraj/study/config.h"
@@ -48,5 +49,8 @@ StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
 StageOutput RecordedStage(const StageContext& context, const StageOutput& synthetic_run,
                           const std::vector<Track>& recorded, const std::string& recorded_hash,
                           const RunSpec& run);
+
+// The sampler of a run (spatial D px or fixed-rate F ms).
+SamplerOptions ToSampler(const RunSpec& run);
 
 }  // namespace evtraj::study

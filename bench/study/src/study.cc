@@ -38,11 +38,7 @@ std::string HashRecordedDir(const fs::path& dir) {
 }
 
 double MeanRateHz(const std::vector<Track>& tracks, const RunSpec& spec) {
-  SamplerOptions s;
-  s.strategy = ParseStrategyName(spec.strategy);
-  if (s.strategy == SamplingStrategy::kSpatial) s.distance_px = spec.parameter;
-  if (s.strategy == SamplingStrategy::kFixedRate)
-    s.period_us = static_cast<int64_t>(std::llround(spec.parameter * 1000.0));
+  const SamplerOptions s = ToSampler(spec);
   std::vector<Track> sampled;
   for (const auto& t : tracks) sampled.push_back(SampleTrack(t, s));
   return ComputeRateStats(sampled).mean_hz;
