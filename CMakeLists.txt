@@ -26,6 +26,10 @@ if(EVTRAJ_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER
   # GCC 12 reports false -Wmaybe-uninitialized inside its own avx512fintrin.h when Eigen code is
   # inlined with AVX-512 (GCC bug 105593, fixed in 13).
   target_compile_options(evtraj_warnings INTERFACE -Wno-maybe-uninitialized)
+  if(EVTRAJ_SANITIZE)
+    # With the sanitizers' instrumentation the same false positive surfaces as -Wuninitialized.
+    target_compile_options(evtraj_warnings INTERFACE -Wno-uninitialized)
+  endif()
 endif()
 if(EVTRAJ_NATIVE)
   add_compile_options(-march=native)
