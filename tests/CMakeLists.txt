@@ -13,8 +13,13 @@ function(evtraj_test path)
   target_compile_definitions(${target} PRIVATE
     EVTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EVTRAJ_SHARED_DIR="${EVTRAJ_SHARED_DIR}")
   get_filename_component(module "${path}" DIRECTORY)
+  set(env "")
+  if(EVTRAJ_SANITIZE)
+    # Mesa's OSMesa leaks driver-global allocations at exit: not ours to free (tests/lsan.supp).
+    set(env ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+  endif()
   gtest_discover_tests(${target} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    PROPERTIES LABELS "${module};${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+    PROPERTIES LABELS "${module};${ARG_LABELS}" ${env} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 # core: foundations
