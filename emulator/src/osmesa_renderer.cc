@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cmath>
 #include <mutex>
 #include <vector>
@@ -25,6 +26,12 @@ constexpr int kSphereStacks = 32;
 constexpr GLint kStencilFloor = 1;
 constexpr GLint kStencilTop = 3;
 
+// 16-bit colour buffer: 1.4x faster than GL_FLOAT in llvmpipe (bench/micro/emulator_benchmark.cc)
+// and its 1/65535 step is far below any contrast threshold; 8 bits would band dark surfaces.
+using Pixel = uint16_t;
+constexpr GLenum kPixelType = GL_UNSIGNED_SHORT;
+constexpr double kPixelMax = 65535.0;
+
 #ifndef GL_RGBA32F_ARB
 #define GL_RGBA32F_ARB 0x8814
 #endif
@@ -34,7 +41,7 @@ constexpr GLint kStencilTop = 3;
 struct OsmesaRenderer::Impl {
   scene::SceneModel scene;
   OSMesaContext context = nullptr;
-  std::vector<float> buffer;  // RGBA float, row 0 at the top
+  std::vector<Pixel> buffer;  // RGBA, row 0 at the top
   // GL colours clamp at 1: the whole image is drawn scaled by `scale` and divided back
   double scale = 1.0;
   GLuint floor_texture = 0, table_texture = 0;
@@ -43,7 +50,7 @@ struct OsmesaRenderer::Impl {
   int width = 0, height = 0;
 
   void MakeCurrent() {
-    EVTRAJ_CHECK(OSMesaMakeCurrent(context, buffer.data(), GL_FLOAT, width, height),
+    EVTRAJ_CHECK(OSMesaMakeCurrent(context, buffer.data(), kPixelType, width, height),
                  "OSMesa renderer: OSMesaMakeCurrent failed");
     OSMesaPixelStore(OSMESA_Y_UP, 0);
   }
@@ -324,7 +331,7 @@ OsmesaRenderer::OsmesaRenderer(const scene::SceneModel& scene) : impl_(std::make
   }
   s.width = cam.width_px;
   s.height = cam.height_px;
-  s.buffer.assign(static_cast<size_t>(s.width) * s.height * 4, 0.f);
+  s.buffer.assign(static_cast<size_t>(s.width) * s.height * 4, 0);
   // brightest possible surface value must stay <= 1 in GL colours
   double brightest = 0;
   auto consider = [&](const scene::Appearance& a) {
@@ -381,7 +388,7 @@ void OsmesaRenderer::Render(const scene::SceneSnapshot& snapshot, std::span<floa
                s.scene.balls.size());
   if (OSMesaGetCurrentContext() != s.context) s.MakeCurrent();
   s.Draw(snapshot);
-  const float back = static_cast<float>(s.scene.lighting.exposure / s.scale);
+  const float back = static_cast<float>(s.scene.lighting.exposure / s.scale / kPixelMax);
   for (size_t i = 0; i < n; ++i) luminance[i] = s.buffer[4 * i] * back;
 }
 
