@@ -28,6 +28,7 @@ set(EVTRAJ_CORE_TRACK_SOURCES
   src/rates.cc
   src/recorded.cc
   src/sampler.cc
+  src/track_shape.cc
   src/tracker.cc
   src/windows.cc
 )

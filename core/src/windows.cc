@@ -85,6 +85,21 @@ void Affine(std::span<double> values, const std::array<double, 3>& mean,
 
 }  // namespace
 
+WindowSet ConcatWindows(const WindowSet& a, const WindowSet& b) {
+  EVTRAJ_CHECK(a.w_in == b.w_in && a.w_out == b.w_out, "ConcatWindows: window lengths differ (",
+               a.w_in, "/", a.w_out, " vs ", b.w_in, "/", b.w_out, ")");
+  EVTRAJ_CHECK(!a.normalized && !b.normalized, "ConcatWindows: sets must be in original units");
+  WindowSet out = a;
+  int32_t offset = 0;
+  for (int32_t id : a.trajectory) offset = std::max(offset, id + 1);
+  out.inputs.insert(out.inputs.end(), b.inputs.begin(), b.inputs.end());
+  out.targets.insert(out.targets.end(), b.targets.begin(), b.targets.end());
+  for (int32_t id : b.trajectory) out.trajectory.push_back(id + offset);
+  out.t_now_us.insert(out.t_now_us.end(), b.t_now_us.begin(), b.t_now_us.end());
+  if (out.size() > 0) out.normalization = ComputeNormalization(out);
+  return out;
+}
+
 Normalization ComputeNormalization(const WindowSet& train) {
   EVTRAJ_CHECK(!train.normalized, "ComputeNormalization: the set is already normalised");
   EVTRAJ_CHECK(train.size() > 0, "ComputeNormalization: the training set has no windows");

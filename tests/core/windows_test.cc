@@ -164,3 +164,32 @@ TEST(Windows, SplitIsSeededAndDeterministic) {
 
 }  // namespace
 }  // namespace evtraj
+
+namespace evtraj {
+namespace {
+
+TEST(ConcatWindows, AppendsWindowsShiftsIdsAndRenormalisesOnTheUnion) {
+  WindowOptions o;
+  o.w_in = 3;
+  o.w_out = 2;
+  Track a, b;
+  for (int i = 0; i < 8; ++i) a.push_back({i * 1000, 1.0 * i, 0});
+  for (int i = 0; i < 7; ++i) b.push_back({i * 2000, 100.0 + 3 * i, 50});
+  const WindowSet wa = MakeWindows({a}, o), wb = MakeWindows({b, b}, o);
+  const WindowSet all = ConcatWindows(wa, wb);
+  ASSERT_EQ(all.size(), wa.size() + wb.size());
+  EXPECT_EQ(all.inputs.size(), wa.inputs.size() + wb.inputs.size());
+  EXPECT_EQ(all.trajectory.front(), 0);
+  EXPECT_EQ(all.trajectory[wa.size()], 1);   // b's id 0 after a's 0
+  EXPECT_EQ(all.trajectory.back(), 2);       // b's id 1
+  EXPECT_EQ(all.input(wa.size())[0], wb.input(0)[0]);
+  EXPECT_EQ(all.t_now_us.back(), wb.t_now_us.back());
+  const Normalization n = ComputeNormalization(all);
+  EXPECT_DOUBLE_EQ(all.normalization.input_mean[1], n.input_mean[1]);
+  EXPECT_GT(all.normalization.input_mean[1], 0);  // b's v = 50 counts
+  WindowSet other = MakeWindows({a}, {4, 2});
+  EXPECT_THROW(ConcatWindows(wa, other), Error);
+}
+
+}  // namespace
+}  // namespace evtraj

@@ -139,6 +139,7 @@ double AxisScale::Unit(double v) const {
 AxisScale MakeScale(const Axis& axis, double data_lo, double data_hi, int target_ticks) {
   AxisScale scale;
   scale.log = axis.log;
+  scale.reversed = axis.reversed;
   if (axis.log) {
     // 3% margin in log space, unless fixed
     const double l0 = std::log10(data_lo), l1 = std::log10(data_hi);

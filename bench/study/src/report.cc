@@ -1,13 +1,16 @@
 #include "report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <tuple>
 
 #include "evtraj/core/atomic_file.h"
 #include "evtraj/core/model_file.h"
 #include "evtraj/core/predictor.h"
 #include "evtraj/core/sampler.h"
+#include "evtraj/core/track_shape.h"
 #include "evtraj/core/windows.h"
 #include "evtraj/plot/line_plot.h"
 #include "evtraj/plot/trajectory_plot.h"
@@ -187,6 +190,71 @@ void TrajectoryFigure(const json& results, const Track& track, const fs::path& m
   plot::WritePng(path, p);
 }
 
+// Synthetic and recorded trajectories overlaid in the image plane (y down, as the camera sees).
+void OverlayPlot(const std::vector<Track>& synthetic, const std::vector<Track>& recorded,
+                 const fs::path& path) {
+  constexpr size_t kEach = 20;
+  plot::LinePlot p;
+  p.title = "Synthetic (blue) and recorded (orange) trajectories, first 20 of each";
+  p.x_axis.label = "x (px)";
+  p.y_axis.label = "y (px, down)";
+  p.x_axis.min = 0;
+  p.x_axis.max = 304;
+  p.y_axis.min = 0;
+  p.y_axis.max = 240;
+  p.y_axis.reversed = true;
+  p.legend = plot::LegendPosition::kBottomRight;
+  p.width_px = 912;
+  p.height_px = 760;
+  auto add = [&](const std::vector<Track>& set, const char* name, size_t color) {
+    for (size_t i = 0; i < std::min(kEach, set.size()); ++i) {
+      plot::Series s;
+      s.name = i == 0 ? name : "";
+      s.color = plot::PaletteColor(color);
+      s.marker = plot::Marker::kNone;
+      s.line_width_px = 1;
+      for (const TrackPoint& q : set[i]) {
+        s.x.push_back(q.u_px);
+        s.y.push_back(q.v_px);
+      }
+      if (s.x.size() >= 2) p.series.push_back(std::move(s));
+    }
+  };
+  add(synthetic, "synthetic (tracked emulated events)", 0);
+  add(recorded, "recorded (ATIS, real tracker)", 1);
+  if (!p.series.empty()) plot::WritePng(path, p);
+}
+
+std::string ShapeCell(const json& stats, const char* field, int digits) {
+  const json& d = stats[field];
+  return Fmt(d["median"].get<double>(), digits) + " [" + Fmt(d["p10"].get<double>(), digits) + ", " +
+         Fmt(d["p90"].get<double>(), digits) + "]";
+}
+
+std::string ShapeTableMarkdown(const json& shapes) {
+  const bool rec = shapes.contains("recorded");
+  std::ostringstream md;
+  md << "| per trajectory (median [p10, p90]) | synthetic (" << shapes["synthetic"]["trajectories"]
+     << ") |" << (rec ? " recorded (" + shapes["recorded"]["trajectories"].dump() + ") |" : "")
+     << "\n|---|---|" << (rec ? "---|" : "") << "\n";
+  const std::tuple<const char*, const char*, int> rows[] = {
+      {"duration_s", "duration (s)", 2},
+      {"mean_speed_pxps", "mean image speed (px/s)", 0},
+      {"bounces", "table bounces seen", 0},
+      {"v_min_px", "highest point, y (px)", 0},
+      {"v_max_px", "bounce line, y (px)", 0},
+      {"u_min_px", "leftmost x (px)", 0},
+      {"u_max_px", "rightmost x (px)", 0},
+      {"u_travel_px", "x travel, last - first (px)", 0},
+      {"points", "tracker points", 0}};
+  for (const auto& [field, name, digits] : rows) {
+    md << "| " << name << " | " << ShapeCell(shapes["synthetic"], field, digits) << " |";
+    if (rec) md << " " << ShapeCell(shapes["recorded"], field, digits) << " |";
+    md << "\n";
+  }
+  return md.str();
+}
+
 std::string RateTableMarkdown(const json& table) {
   std::ostringstream md;
   md << "| strategy | measured mean ± std (Hz) | paper (Hz) | trajectories |\n|---|---|---|---|\n";
@@ -207,7 +275,8 @@ std::string RateTableMarkdown(const json& table) {
 }  // namespace
 
 void WriteReport(const BenchConfig& config, const json& results, const std::vector<Track>& tracks,
-                 const fs::path& main_run_dir, const fs::path& results_dir) {
+                 const std::vector<Track>& recorded, const fs::path& main_run_dir,
+                 const fs::path& results_dir) {
   // Plots.
   RatePlot(results, results_dir / "table1_rates.png");
   SweepPlot(results, "fig4a", "w_out", "w_out (predicted samples)", "spatial_rmse_px",
@@ -223,6 +292,7 @@ void WriteReport(const BenchConfig& config, const json& results, const std::vect
   SweepPlot(results, "fig4b", "w_in", "w_in (input samples)", "temporal_rmse_ms",
             "temporal RMSE (ms)", "Fig. 4b: temporal RMSE vs w_in", results_dir / "fig4b_temporal.png");
   StrategyPlot(results, results_dir / "fig5a_strategies.png");
+  OverlayPlot(tracks, recorded, results_dir / "sim_vs_recorded.png");
   const json& main_run = results["runs"][results["main_run"].get<std::string>()];
   const auto& test_throws = main_run["split"]["test"];
   const int first_test = test_throws.empty() ? 0 : test_throws[0].get<int>();
@@ -247,6 +317,12 @@ void WriteReport(const BenchConfig& config, const json& results, const std::vect
     md << "Tracker error against the projected ground truth: mean "
        << Fmt(results["track"]["tracker_error_mean_px"].get<double>()) << " px, p95 "
        << Fmt(results["track"]["tracker_error_p95_px"].get<double>()) << " px.\n\n";
+  }
+  if (results.contains("sim_vs_recorded")) {
+    md << "## Synthetic vs recorded trajectories\n\n"
+       << ShapeTableMarkdown(results["sim_vs_recorded"])
+       << "\nImage y grows downwards; bounces are counted by `core/track_shape.h`.\n\n"
+       << "![sim vs recorded](sim_vs_recorded.png)\n\n";
   }
   md << "## Table 1: computational rate\n\n" << RateTableMarkdown(results["rates"]["synthetic"]);
   if (results["rates"].contains("recorded"))
@@ -302,6 +378,10 @@ void WriteReport(const BenchConfig& config, const json& results, const std::vect
        << "| trained on recorded | "
        << Fmt(Metric(gap, "trained_on_recorded", "lstm", "spatial_rmse_px")) << " | "
        << Fmt(Metric(gap, "trained_on_recorded", "lstm", "temporal_rmse_ms")) << " |\n"
+       << "| trained on synthetic + recorded | "
+       << Fmt(Metric(gap, "trained_on_synthetic_plus_recorded", "lstm", "spatial_rmse_px")) << " | "
+       << Fmt(Metric(gap, "trained_on_synthetic_plus_recorded", "lstm", "temporal_rmse_ms"))
+       << " |\n"
        << "| constant velocity | "
        << Fmt(Metric(gap, "trained_on_recorded", "constant_velocity", "spatial_rmse_px")) << " | "
        << Fmt(Metric(gap, "trained_on_recorded", "constant_velocity", "temporal_rmse_ms")) << " |\n"

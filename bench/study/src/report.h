@@ -12,10 +12,12 @@
 
 namespace evtraj::study {
 
-// `results` is results.json's content; `tracks` the tracker output per throw; `main_run_dir` the
-// stage directory of the main run (its model draws Fig. 3).
+// `results` is results.json's content; `tracks` the tracker output per throw; `recorded` the
+// recorded trajectories (may be empty); `main_run_dir` the stage directory of the main run (its
+// model draws Fig. 3).
 void WriteReport(const BenchConfig& config, const nlohmann::json& results,
-                 const std::vector<Track>& tracks, const std::filesystem::path& main_run_dir,
+                 const std::vector<Track>& tracks, const std::vector<Track>& recorded,
+                 const std::filesystem::path& main_run_dir,
                  const std::filesystem::path& results_dir);
 
 }  // namespace evtraj::study

@@ -32,7 +32,7 @@ namespace {
 constexpr int kSimulateStageVersion = 1;
 constexpr int kTrackStageVersion = 1;
 constexpr int kTrainStageVersion = 1;
-constexpr int kRecordedStageVersion = 1;
+constexpr int kRecordedStageVersion = 2;  // 2: + the synthetic + recorded model
 
 std::string TrajectoryName(int64_t i, const char* extension) {
   char buf[64];
@@ -338,8 +338,8 @@ StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
 }
 
 StageOutput RecordedStage(const StageContext& context, const StageOutput& synthetic_run,
-                          const std::vector<Track>& recorded, const std::string& recorded_hash,
-                          const RunSpec& run) {
+                          const std::vector<Track>& tracks, const std::vector<Track>& recorded,
+                          const std::string& recorded_hash, const RunSpec& run) {
   const BenchConfig& c = *context.config;
   const SamplerOptions sampler = ToSampler(run);
   // The recorded set is small (70 throws): a larger test share keeps its RMSE meaningful.
@@ -368,6 +368,27 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
     const TrainSummary trained = Train(dataset.train, dataset.validation, train_options, &real);
     SaveModel(real, dir / "model");
     fs::remove_all(train_options.checkpoint_dir);
+
+    // Synthetic + recorded: the synthetic run's own training windows (same split) beside the
+    // recorded ones, validated on the recorded validation split.
+    DatasetOptions sd = d;
+    sd.split.train_fraction = c.split.train_fraction();
+    sd.split.validation_fraction = c.split.validation_fraction();
+    const Dataset synthetic_set = BuildDataset(SampleAll(tracks, sampler), sd);
+    const WindowSet mixed_train = ConcatWindows(synthetic_set.train, dataset.train);
+    if (!context.quiet) {
+      std::fprintf(stderr, "recorded: %zu recorded + %zu synthetic training windows\n",
+                   dataset.train.size(), synthetic_set.train.size());
+    }
+    TrainOptions mixed_options = train_options;
+    mixed_options.checkpoint_dir += "-mixed";
+    Seq2SeqModel mixed = NewModel(c.training, run.w_in, run.w_out);
+    WindowSet mixed_validation = dataset.validation;
+    mixed_validation.normalization = mixed_train.normalization;
+    const TrainSummary mixed_trained = Train(mixed_train, mixed_validation, mixed_options, &mixed);
+    SaveModel(mixed, dir / "model_mixed");
+    fs::remove_all(mixed_options.checkpoint_dir);
+
     const Seq2SeqModel synthetic = LoadModel(synthetic_run.dir / "model");
     json summary = {{"label", run.Label()},
                     {"split", {{"train", dataset.split.train},
@@ -376,8 +397,12 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
                     {"windows", {{"train", dataset.train.size()},
                                  {"validation", dataset.validation.size()},
                                  {"test", dataset.test.size()}}},
-                    {"training", TrainingToJson(trained)}};
+                    {"training", TrainingToJson(trained)},
+                    {"training_mixed", TrainingToJson(mixed_trained)},
+                    {"mixed_train_windows", {{"synthetic", synthetic_set.train.size()},
+                                             {"recorded", dataset.train.size()}}}};
     summary["trained_on_recorded"] = EvaluateAll(&real, dataset.test, c.baselines);
+    summary["trained_on_synthetic_plus_recorded"] = EvaluateAll(&mixed, dataset.test, {false, 0.8});
     summary["trained_on_synthetic"] = EvaluateAll(&synthetic, dataset.test, {false, 0.8});
     return summary;
   });

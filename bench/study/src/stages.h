@@ -44,11 +44,12 @@ StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
                        const std::vector<Track>& tracks, const std::vector<Track>& recorded,
                        const std::string& recorded_hash, const RunSpec& run);
 
-// Sim-to-real: a model trained on recorded trajectories against the synthetic one of
-// `synthetic_run`, both tested on the same held-out recorded trajectories.
+// Sim-to-real: on the same held-out recorded trajectories, the synthetic model of
+// `synthetic_run` against one trained on the recorded training split and one trained on both
+// (the synthetic run's training windows + the recorded ones).
 StageOutput RecordedStage(const StageContext& context, const StageOutput& synthetic_run,
-                          const std::vector<Track>& recorded, const std::string& recorded_hash,
-                          const RunSpec& run);
+                          const std::vector<Track>& tracks, const std::vector<Track>& recorded,
+                          const std::string& recorded_hash, const RunSpec& run);
 
 // The sampler of a run (spatial D px or fixed-rate F ms).
 SamplerOptions ToSampler(const RunSpec& run);

@@ -13,6 +13,7 @@
 #include "evtraj/core/rates.h"
 #include "evtraj/core/recorded.h"
 #include "evtraj/core/sampler.h"
+#include "evtraj/core/track_shape.h"
 #include "report.h"
 #include "stages.h"
 
@@ -94,6 +95,11 @@ json RunStudy(const BenchConfig& config, const StudyOptions& options) {
                                         "recorded (70 real ATIS trajectories)");
   results["rates"] = rates;
 
+  // How the synthetic throws compare with the recorded ones (what the scene is tuned to).
+  json shapes = {{"synthetic", ShapeStatsToJson(tracks)}};
+  if (!recorded.empty()) shapes["recorded"] = ShapeStatsToJson(recorded);
+  results["sim_vs_recorded"] = shapes;
+
   // The runs: the main one, the window sweeps of Fig. 4 and the strategy sweep of Fig. 5a.
   const RunSpec main_run{"spatial", config.windows.sweep_d_px, config.windows.w_in,
                          config.windows.w_out};
@@ -131,8 +137,8 @@ json RunStudy(const BenchConfig& config, const StudyOptions& options) {
 
   // Sim-to-real on the recorded trajectories.
   if (!recorded.empty()) {
-    const StageOutput gap =
-        RecordedStage(context, done.at(main_run.Label()), recorded, recorded_hash, main_run);
+    const StageOutput gap = RecordedStage(context, done.at(main_run.Label()), tracks, recorded,
+                                          recorded_hash, main_run);
     timings["recorded"] = gap.seconds;
     results["sim_to_real"] = gap.summary;
   }
@@ -141,7 +147,7 @@ json RunStudy(const BenchConfig& config, const StudyOptions& options) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - study_start).count();
   results["timings_s"] = timings;
 
-  WriteReport(config, results, tracks, done.at(main_run.Label()).dir, results_dir);
+  WriteReport(config, results, tracks, recorded, done.at(main_run.Label()).dir, results_dir);
   WriteFileAtomic(results_dir / "results.json", results.dump(2) + "\n");
   return results;
 }

@@ -30,6 +30,11 @@ struct WindowOptions {
 WindowSet MakeWindows(const std::vector<Track>& tracks, const WindowOptions& options,
                       std::span<const int32_t> ids = {});
 
+// `a` followed by `b` (same w_in and w_out, both in original units), e.g. synthetic and recorded
+// training windows. b's trajectory ids are shifted past a's largest, so ids stay unique; the
+// normalisation is recomputed on the union.
+WindowSet ConcatWindows(const WindowSet& a, const WindowSet& b);
+
 // Per-channel mean and standard deviation (population) of the inputs and of the targets over all
 // windows of `train` (original units). A channel with zero spread gets std 1.
 Normalization ComputeNormalization(const WindowSet& train);

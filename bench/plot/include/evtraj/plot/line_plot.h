@@ -46,6 +46,8 @@ struct Axis {
   std::string label;
   // Logarithmic scale (all values, error-bar ends included, must then be > 0).
   bool log = false;
+  // The largest value at the origin end (a vertical axis grows downwards: image rows).
+  bool reversed = false;
   // Fixed limits; unset = the data range with a small margin (linear axes start and end on a
   // tick). Data outside fixed limits is clipped.
   std::optional<double> min;
