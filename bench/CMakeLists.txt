@@ -46,6 +46,8 @@ target_link_libraries(evtraj_study PUBLIC evtraj::core PRIVATE evtraj_warnings)
 add_library(evtraj_study_driver
   study/src/regression.cc
   study/src/report.cc
+  study/src/plan.cc
+  study/src/slurm.cc
   study/src/stages.cc
   study/src/study.cc
 )

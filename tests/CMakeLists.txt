@@ -74,6 +74,7 @@ evtraj_test(bench/cache LIBS evtraj::study)
 evtraj_test(bench/config LIBS evtraj::study)
 evtraj_test(bench/regression LIBS evtraj::study_driver)
 evtraj_test(bench/study LIBS evtraj::study_driver)
+evtraj_test(bench/plan LIBS evtraj::study_driver)
 
 # The CI regression of RMSE: the `ci` study end to end (simulate, emulate, track, sample, train,
 # evaluate), compared with the committed baseline. Refresh deliberately with

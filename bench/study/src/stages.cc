@@ -6,8 +6,10 @@
 #include <cstdio>
 
 #include "evtraj/core/baselines.h"
+#include "evtraj/core/atomic_file.h"
 #include "evtraj/core/error.h"
 #include "evtraj/core/event_file.h"
+#include "evtraj/core/hash.h"
 #include "evtraj/core/metrics.h"
 #include "evtraj/core/model_file.h"
 #include "evtraj/core/predictor.h"
@@ -137,6 +139,71 @@ json TrainingKey(const TrainingConfig& c) {
 
 }  // namespace
 
+namespace {
+
+double MeanRateHz(const std::vector<Track>& tracks, const RunSpec& spec) {
+  const SamplerOptions s = ToSampler(spec);
+  std::vector<Track> sampled;
+  for (const auto& t : tracks) sampled.push_back(SampleTrack(t, s));
+  return ComputeRateStats(sampled).mean_hz;
+}
+
+// The paper's Fig. 5a compares strategies over the same time spans: w = duration x mean rate.
+RunSpec SameTimeSpan(const BenchConfig& c, const std::vector<Track>& tracks, std::string strategy,
+                     double parameter) {
+  RunSpec spec{std::move(strategy), parameter, 0, 0};
+  const double rate_hz = MeanRateHz(tracks, spec);
+  spec.w_in = std::max(2, static_cast<int>(std::lround(c.sampling.input_window_ms * rate_hz / 1e3)));
+  spec.w_out = std::max(1, static_cast<int>(std::lround(c.sampling.output_window_ms * rate_hz / 1e3)));
+  return spec;
+}
+
+}  // namespace
+
+// Hash of the recorded trajectories' bytes (names and contents), so a changed set retrains.
+std::string HashRecordedDir(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().extension() == ".txt") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  uint64_t h = Fnv1a64("recorded");
+  for (const auto& f : files) {
+    h = Fnv1a64(f.filename().string(), h);
+    h = Fnv1a64(ReadFile(f), h);
+  }
+  return HexDigest(h);
+}
+
+
+RunSpec MainRun(const BenchConfig& c) {
+  return {"spatial", c.windows.sweep_d_px, c.windows.w_in, c.windows.w_out};
+}
+
+std::vector<RunSlot> StudySlots(const BenchConfig& c) {
+  std::vector<RunSlot> slots;
+  slots.push_back({"main", MainRun(c), false});
+  for (int w_out : c.windows.w_out_sweep)
+    slots.push_back({"fig4a", {"spatial", c.windows.sweep_d_px, c.windows.w_in, w_out}, false});
+  for (int w_in : c.windows.w_in_sweep)
+    slots.push_back({"fig4b", {"spatial", c.windows.sweep_d_px, w_in, c.windows.w_out}, false});
+  for (double d : c.sampling.spatial_d_px) slots.push_back({"fig5a", {"spatial", d, 0, 0}, true});
+  for (double f : c.sampling.fixed_f_ms) slots.push_back({"fig5a", {"fixed", f, 0, 0}, true});
+  return slots;
+}
+
+RunSpec ResolveSlot(const BenchConfig& c, const RunSlot& slot, const std::vector<Track>& tracks) {
+  if (!slot.same_time_span) return slot.spec;
+  return SameTimeSpan(c, tracks, slot.spec.strategy, slot.spec.parameter);
+}
+
+BenchConfig WithThreads(BenchConfig config, int threads) {
+  if (threads > 0) {
+    config.dataset.threads = threads;
+    config.training.threads = threads;
+  }
+  return config;
+}
+
 SamplerOptions ToSampler(const RunSpec& run) {
   SamplerOptions s;
   s.strategy = ParseStrategyName(run.strategy);
@@ -155,13 +222,36 @@ std::string RunSpec::Label() const {
   return buf;
 }
 
+StageKey SimulateKey(const BenchConfig& c) {
+  return MakeStageKey("simulate", {{"scene", HashFile(c.scene)},
+                                   {"throws", c.dataset.throws},
+                                   {"seed", c.dataset.seed},
+                                   {"version", kSimulateStageVersion}});
+}
+
+StageKey TrackKey(const BenchConfig& c, const StageKey& simulate) {
+  const TrackerOptions tracker;
+  json tracker_key = {{"roi_size_px", tracker.roi_size_px},
+                      {"events_per_update", tracker.events_per_update},
+                      {"window_events", tracker.window_events},
+                      {"max_event_age_us", tracker.max_event_age_us},
+                      {"min_events", tracker.min_events},
+                      {"lost_timeout_us", tracker.lost_timeout_us}};
+  return MakeStageKey("track", {{"simulate", simulate.hash},
+                                {"emulation", c.emulation.enabled},
+                                {"tracker", tracker_key},
+                                {"seed", c.dataset.seed},
+                                {"version", kTrackStageVersion}});
+}
+
+fs::path ShardDir(const StageCache& cache, const StageKey& track, int shard, int shards) {
+  return cache.root() / "shards" / ("track-" + track.hash) /
+         (std::to_string(shard) + "-of-" + std::to_string(shards));
+}
+
 StageOutput SimulateStage(const StageContext& context) {
   const BenchConfig& c = *context.config;
-  StageKey key = MakeStageKey("simulate", {{"scene", HashFile(c.scene)},
-                                           {"throws", c.dataset.throws},
-                                           {"seed", c.dataset.seed},
-                                           {"version", kSimulateStageVersion}});
-  return RunCached(context, std::move(key), [&](const fs::path& dir) {
+  return RunCached(context, SimulateKey(c), [&](const fs::path& dir) {
     sim::DatasetOptions o;
     o.scene_path = c.scene;
     o.out_dir = dir / "sim";
@@ -179,84 +269,182 @@ StageOutput SimulateStage(const StageContext& context) {
   });
 }
 
+namespace {
+
+// Sums of per-throw durations (whole µs) are exact in µs whatever the order of summation.
+double RoundToMicroseconds(double seconds) { return std::round(seconds * 1e6) / 1e6; }
+
+// Emulates and tracks the throws `indices` of `sim_dir` into out_dir/events and out_dir/tracks
+// (or copies the projected ground truth when emulation is off). Every file depends on its throw
+// only, so any sharding of the indices writes the same bytes.
+json EmulateAndTrack(const StageContext& context, const fs::path& sim_dir, const fs::path& out_dir,
+                     const std::vector<int64_t>& indices) {
+  const BenchConfig& c = *context.config;
+  const fs::path tracks_dir = out_dir / "tracks";
+  fs::create_directories(tracks_dir);
+  json summary = {{"emulation", c.emulation.enabled}, {"trajectories", indices.size()}};
+  if (!c.emulation.enabled) {
+    for (int64_t i : indices) {
+      WriteTrack(tracks_dir / TrajectoryName(i, ".csv"),
+                 ReadTrack(sim_dir / TrajectoryName(i, ".csv"), 0, /*in_view_only=*/true));
+    }
+    return summary;
+  }
+  emulator::EmulateDirectoryOptions e;
+  e.in_dir = sim_dir;
+  e.out_dir = out_dir / "events";
+  e.format = EventFormat::kDat;
+  e.threads = c.dataset.threads;
+  e.seed = c.dataset.seed;
+  e.quiet = context.quiet;
+  e.program_version = context.program_version;
+  const emulator::EmulateDirectorySummary es = emulator::EmulateDirectory(e);
+  summary["events"] = es.events;
+  summary["frames"] = es.frames;
+  summary["simulated_seconds"] = RoundToMicroseconds(es.simulated_seconds);
+  summary["emulate_seconds"] = es.wall_seconds;
+  const TrackerOptions tracker;
+  Progress progress("track", static_cast<int64_t>(indices.size()), "traj", context.quiet);
+  int64_t losses = 0;
+  for (int64_t i : indices) {
+    const TrackResult result = TrackEvents(ReadEvents(e.out_dir / TrajectoryName(i, ".dat")), tracker);
+    WriteTrack(tracks_dir / TrajectoryName(i, ".csv"), result.track);
+    losses += result.losses;
+    progress.Advance();
+  }
+  progress.Finish();
+  summary["tracker_losses"] = losses;
+  return summary;
+}
+
+// Tracker error against the projected ground truth (interpolated at the tracker's times, while
+// the ball is in view), over throws 0..n-1 of a track stage directory, in throw order.
+void AddTrackerErrors(const fs::path& dir, int64_t n, json* summary) {
+  std::vector<double> errors;
+  int64_t lost_trajectories = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    const Track track = ReadTrack(dir / "tracks" / TrajectoryName(i, ".csv"));
+    lost_trajectories += track.size() < 2 ? 1 : 0;
+    const Track truth = ReadTrack(dir / "events" / TrajectoryName(i, ".csv"), 0, true);
+    size_t k = 0;
+    for (const TrackPoint& p : track) {
+      while (k + 1 < truth.size() && truth[k + 1].t_us < p.t_us) ++k;
+      if (k + 1 >= truth.size() || truth[k].t_us > p.t_us) continue;
+      const double span = static_cast<double>(truth[k + 1].t_us - truth[k].t_us);
+      const double a = span > 0 ? (p.t_us - truth[k].t_us) / span : 0.0;
+      const double u = truth[k].u_px + a * (truth[k + 1].u_px - truth[k].u_px);
+      const double v = truth[k].v_px + a * (truth[k + 1].v_px - truth[k].v_px);
+      errors.push_back(std::hypot(p.u_px - u, p.v_px - v));
+    }
+  }
+  double mean = 0;
+  for (double x : errors) mean += x;
+  mean = errors.empty() ? 0 : mean / errors.size();
+  std::sort(errors.begin(), errors.end());
+  const double p95 = errors.empty() ? 0 : errors[static_cast<size_t>(0.95 * (errors.size() - 1))];
+  (*summary)["trajectories"] = n;
+  (*summary)["tracker_error_mean_px"] = mean;
+  (*summary)["tracker_error_p95_px"] = p95;
+  (*summary)["tracker_points_compared"] = errors.size();
+  (*summary)["trajectories_without_track"] = lost_trajectories;
+}
+
+// Hard links (a copy where links fail) of the regular files of `from` into `to`, but its manifest.
+void LinkFiles(const fs::path& from, const fs::path& to) {
+  if (!fs::is_directory(from)) return;
+  fs::create_directories(to);
+  for (const auto& entry : fs::directory_iterator(from)) {
+    if (!entry.is_regular_file() || entry.path().filename() == "manifest.json") continue;
+    const fs::path target = to / entry.path().filename();
+    std::error_code ec;
+    fs::create_hard_link(entry.path(), target, ec);
+    if (ec) fs::copy_file(entry.path(), target, fs::copy_options::overwrite_existing);
+  }
+}
+
+}  // namespace
+
+json RunDataShard(const StageContext& context, int shard, int shards) {
+  const BenchConfig& c = *context.config;
+  EVTRAJ_CHECK(shards >= 1 && shard >= 0 && shard < shards, "data shard ", shard, " of ", shards,
+               ": expected 0 <= shard < shards");
+  const StageKey track_key = TrackKey(c, SimulateKey(c));
+  const fs::path dir = ShardDir(*context.cache, track_key, shard, shards);
+  const fs::path marker = dir / "complete.json";
+  if (fs::exists(marker)) return json::parse(ReadFile(marker));
+  const auto start = std::chrono::steady_clock::now();
+  // Simulation and emulation resume on their own; tracking is redone (it is cheap).
+  sim::DatasetOptions o;
+  o.scene_path = c.scene;
+  o.out_dir = dir / "sim";
+  o.count = c.dataset.throws;
+  o.seed = c.dataset.seed;
+  o.shard_index = shard;
+  o.shard_count = shards;
+  o.threads = c.dataset.threads;
+  o.quiet = context.quiet;
+  sim::SimulateDataset(o);
+  std::vector<int64_t> indices;
+  for (int64_t i = shard; i < c.dataset.throws; i += shards) indices.push_back(i);
+  json summary = EmulateAndTrack(context, o.out_dir, dir, indices);
+  summary["shard"] = shard;
+  summary["shards"] = shards;
+  summary["seconds"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  WriteFileAtomic(marker, summary.dump(2) + "\n");
+  return summary;
+}
+
+bool DataShardComplete(const StageContext& context, int shard, int shards) {
+  const StageKey track_key = TrackKey(*context.config, SimulateKey(*context.config));
+  return fs::exists(ShardDir(*context.cache, track_key, shard, shards) / "complete.json");
+}
+
 StageOutput TrackStage(const StageContext& context, const StageOutput& simulated) {
   const BenchConfig& c = *context.config;
-  const TrackerOptions tracker;
-  json tracker_key = {{"roi_size_px", tracker.roi_size_px},
-                      {"events_per_update", tracker.events_per_update},
-                      {"window_events", tracker.window_events},
-                      {"max_event_age_us", tracker.max_event_age_us},
-                      {"min_events", tracker.min_events},
-                      {"lost_timeout_us", tracker.lost_timeout_us}};
-  StageKey key = MakeStageKey("track", {{"simulate", simulated.key.hash},
-                                        {"emulation", c.emulation.enabled},
-                                        {"tracker", tracker_key},
-                                        {"seed", c.dataset.seed},
-                                        {"version", kTrackStageVersion}});
-  return RunCached(context, std::move(key), [&](const fs::path& dir) {
-    const fs::path sim_dir = simulated.dir / "sim";
-    const fs::path tracks_dir = dir / "tracks";
-    fs::create_directories(tracks_dir);
+  return RunCached(context, TrackKey(c, simulated.key), [&](const fs::path& dir) {
     const int64_t n = c.dataset.throws;
-    json summary = {{"emulation", c.emulation.enabled}};
-    if (!c.emulation.enabled) {
-      for (int64_t i = 0; i < n; ++i) {
-        WriteTrack(tracks_dir / TrajectoryName(i, ".csv"),
-                   ReadTrack(sim_dir / TrajectoryName(i, ".csv"), 0, /*in_view_only=*/true));
-      }
-      summary["trajectories"] = n;
+    if (context.shards == 0) {
+      std::vector<int64_t> all(static_cast<size_t>(n));
+      for (int64_t i = 0; i < n; ++i) all[static_cast<size_t>(i)] = i;
+      json summary = EmulateAndTrack(context, simulated.dir / "sim", dir, all);
+      if (c.emulation.enabled) AddTrackerErrors(dir, n, &summary);
       return summary;
     }
-    emulator::EmulateDirectoryOptions e;
-    e.in_dir = sim_dir;
-    e.out_dir = dir / "events";
-    e.format = EventFormat::kDat;
-    e.threads = c.dataset.threads;
-    e.seed = c.dataset.seed;
-    e.quiet = context.quiet;
-    e.program_version = context.program_version;
-    const emulator::EmulateDirectorySummary es = emulator::EmulateDirectory(e);
-    summary["events"] = es.events;
-    summary["frames"] = es.frames;
-    summary["simulated_seconds"] = es.simulated_seconds;
-    summary["emulate_seconds"] = es.wall_seconds;
-
-    // Track every trajectory's events and measure the error against the projected ground truth
-    // (interpolated at the tracker's times, while the ball is in view).
-    Progress progress("track", n, "traj", context.quiet);
-    std::vector<double> errors;
-    int64_t losses = 0, lost_trajectories = 0;
-    for (int64_t i = 0; i < n; ++i) {
-      const EventPacket events = ReadEvents(e.out_dir / TrajectoryName(i, ".dat"));
-      const TrackResult result = TrackEvents(events, tracker);
-      WriteTrack(tracks_dir / TrajectoryName(i, ".csv"), result.track);
-      losses += result.losses;
-      lost_trajectories += result.track.size() < 2 ? 1 : 0;
-      const Track truth = ReadTrack(e.out_dir / TrajectoryName(i, ".csv"), 0, true);
-      size_t k = 0;
-      for (const TrackPoint& p : result.track) {
-        while (k + 1 < truth.size() && truth[k + 1].t_us < p.t_us) ++k;
-        if (k + 1 >= truth.size() || truth[k].t_us > p.t_us) continue;
-        const double span = static_cast<double>(truth[k + 1].t_us - truth[k].t_us);
-        const double a = span > 0 ? (p.t_us - truth[k].t_us) / span : 0.0;
-        const double u = truth[k].u_px + a * (truth[k + 1].u_px - truth[k].u_px);
-        const double v = truth[k].v_px + a * (truth[k + 1].v_px - truth[k].v_px);
-        errors.push_back(std::hypot(p.u_px - u, p.v_px - v));
+    // Collect the data shards (`evtraj bench --job data`): link their files into the stage and
+    // sum their counts; the errors are computed over all throws as in the unsharded run.
+    json summary = {{"emulation", c.emulation.enabled}, {"shards", context.shards}};
+    int64_t events = 0, frames = 0, losses = 0;
+    double simulated_s = 0, emulate_s = 0;
+    for (int k = 0; k < context.shards; ++k) {
+      const fs::path shard_dir = ShardDir(*context.cache, TrackKey(c, simulated.key), k, context.shards);
+      EVTRAJ_CHECK(fs::exists(shard_dir / "complete.json"), "track: data shard ", k, " of ",
+                   context.shards, " is not complete (", shard_dir,
+                   "); run its job first: evtraj bench --job data --task ", k, " --shards ",
+                   context.shards);
+      const json s = json::parse(ReadFile(shard_dir / "complete.json"));
+      LinkFiles(shard_dir / "tracks", dir / "tracks");
+      if (c.emulation.enabled) {
+        LinkFiles(shard_dir / "events", dir / "events");
+        fs::copy_file(shard_dir / "events" / "manifest.json",
+                      dir / "events" / ("manifest-" + std::to_string(k) + "-of-" +
+                                        std::to_string(context.shards) + ".json"));
+        events += s.at("events").get<int64_t>();
+        frames += s.at("frames").get<int64_t>();
+        losses += s.at("tracker_losses").get<int64_t>();
+        simulated_s += s.at("simulated_seconds").get<double>();
+        emulate_s += s.at("emulate_seconds").get<double>();
       }
-      progress.Advance();
     }
-    progress.Finish();
-    double mean = 0;
-    for (double x : errors) mean += x;
-    mean = errors.empty() ? 0 : mean / errors.size();
-    std::sort(errors.begin(), errors.end());
-    const double p95 = errors.empty() ? 0 : errors[static_cast<size_t>(0.95 * (errors.size() - 1))];
     summary["trajectories"] = n;
-    summary["tracker_error_mean_px"] = mean;
-    summary["tracker_error_p95_px"] = p95;
-    summary["tracker_points_compared"] = errors.size();
-    summary["tracker_losses"] = losses;
-    summary["trajectories_without_track"] = lost_trajectories;
+    if (c.emulation.enabled) {
+      summary["events"] = events;
+      summary["frames"] = frames;
+      summary["simulated_seconds"] = RoundToMicroseconds(simulated_s);
+      summary["emulate_seconds"] = emulate_s;
+      summary["tracker_losses"] = losses;
+      AddTrackerErrors(dir, n, &summary);
+    }
     return summary;
   });
 }
@@ -269,12 +457,9 @@ std::vector<Track> LoadTracks(const StageOutput& tracked, int64_t count) {
   return tracks;
 }
 
-StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
-                       const std::vector<Track>& tracks, const std::vector<Track>& recorded,
-                       const std::string& recorded_hash, const RunSpec& run) {
-  const BenchConfig& c = *context.config;
-  const SamplerOptions sampler = ToSampler(run);
-  json key_json = {{"tracks", tracked.key.hash},
+StageKey TrainKey(const BenchConfig& c, const StageKey& tracked, const std::string& recorded_hash,
+                  const RunSpec& run) {
+  json key_json = {{"tracks", tracked.hash},
                    {"strategy", run.strategy},
                    {"parameter", run.parameter},
                    {"w_in", run.w_in},
@@ -287,7 +472,15 @@ StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
                                   {"restitution", c.baselines.restitution}}},
                    {"recorded", recorded_hash},
                    {"version", kTrainStageVersion}};
-  StageKey key = MakeStageKey("train", std::move(key_json));
+  return MakeStageKey("train", std::move(key_json));
+}
+
+StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
+                       const std::vector<Track>& tracks, const std::vector<Track>& recorded,
+                       const std::string& recorded_hash, const RunSpec& run) {
+  const BenchConfig& c = *context.config;
+  const SamplerOptions sampler = ToSampler(run);
+  StageKey key = TrainKey(c, tracked.key, recorded_hash, run);
   const TrainOptions train_options = ToTrainOptions(context, key);
   return RunCached(context, std::move(key), [&](const fs::path& dir) {
     const std::vector<Track> sampled = SampleAll(tracks, sampler);

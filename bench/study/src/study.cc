@@ -22,50 +22,16 @@ namespace evtraj::study {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-namespace {
-
-// Hash of the recorded trajectories' bytes (names and contents), so a changed set retrains.
-std::string HashRecordedDir(const fs::path& dir) {
-  std::vector<fs::path> files;
-  for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.path().extension() == ".txt") files.push_back(entry.path());
-  std::sort(files.begin(), files.end());
-  uint64_t h = Fnv1a64("recorded");
-  for (const auto& f : files) {
-    h = Fnv1a64(f.filename().string(), h);
-    h = Fnv1a64(ReadFile(f), h);
-  }
-  return HexDigest(h);
-}
-
-double MeanRateHz(const std::vector<Track>& tracks, const RunSpec& spec) {
-  const SamplerOptions s = ToSampler(spec);
-  std::vector<Track> sampled;
-  for (const auto& t : tracks) sampled.push_back(SampleTrack(t, s));
-  return ComputeRateStats(sampled).mean_hz;
-}
-
-// The paper's Fig. 5a compares strategies over the same time spans: w = duration x mean rate.
-RunSpec SameTimeSpan(const BenchConfig& c, const std::vector<Track>& tracks, std::string strategy,
-                     double parameter) {
-  RunSpec spec{std::move(strategy), parameter, 0, 0};
-  const double rate_hz = MeanRateHz(tracks, spec);
-  spec.w_in = std::max(2, static_cast<int>(std::lround(c.sampling.input_window_ms * rate_hz / 1e3)));
-  spec.w_out = std::max(1, static_cast<int>(std::lround(c.sampling.output_window_ms * rate_hz / 1e3)));
-  return spec;
-}
-
-}  // namespace
-
-json RunStudy(const BenchConfig& config, const StudyOptions& options) {
+json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   const auto study_start = std::chrono::steady_clock::now();
+  const BenchConfig config = WithThreads(config_in, options.threads);
   StageCache cache(options.cache_dir);
-  StageContext context{&config, &cache, options.program_version, options.quiet};
+  StageContext context{&config, &cache, options.program_version, options.quiet, options.shards};
   const fs::path results_dir =
       options.results_dir.empty() ? fs::path("results") / config.name : options.results_dir;
   fs::create_directories(results_dir);
 
-  json results = {{"config", config.ToJson()},
+  json results = {{"config", config_in.ToJson()},
                   {"program_version", options.program_version},
                   {"cache_dir", options.cache_dir.string()}};
   json timings = json::object();
@@ -101,18 +67,10 @@ json RunStudy(const BenchConfig& config, const StudyOptions& options) {
   results["sim_vs_recorded"] = shapes;
 
   // The runs: the main one, the window sweeps of Fig. 4 and the strategy sweep of Fig. 5a.
-  const RunSpec main_run{"spatial", config.windows.sweep_d_px, config.windows.w_in,
-                         config.windows.w_out};
+  const RunSpec main_run = MainRun(config);
   std::vector<std::pair<std::string, RunSpec>> runs;  // (figure, spec)
-  runs.push_back({"main", main_run});
-  for (int w_out : config.windows.w_out_sweep)
-    runs.push_back({"fig4a", {"spatial", config.windows.sweep_d_px, config.windows.w_in, w_out}});
-  for (int w_in : config.windows.w_in_sweep)
-    runs.push_back({"fig4b", {"spatial", config.windows.sweep_d_px, w_in, config.windows.w_out}});
-  for (double d : config.sampling.spatial_d_px)
-    runs.push_back({"fig5a", SameTimeSpan(config, tracks, "spatial", d)});
-  for (double f : config.sampling.fixed_f_ms)
-    runs.push_back({"fig5a", SameTimeSpan(config, tracks, "fixed", f)});
+  for (const RunSlot& slot : StudySlots(config))
+    runs.push_back({slot.figure, ResolveSlot(config, slot, tracks)});
 
   std::set<std::string> labels;
   for (const auto& [figure, spec] : runs) labels.insert(spec.Label());

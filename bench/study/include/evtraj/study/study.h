@@ -24,6 +24,11 @@ struct StudyOptions {
   std::string program_version = "unknown";
   // No progress lines on stderr.
   bool quiet = false;
+  // 0: emulate and track in one stage; N: collect the N data shards of a plan (plan.h).
+  int shards = 0;
+  // Overrides the config's dataset and training thread counts when > 0 (results do not depend
+  // on them; a Slurm task or a local --jobs task uses its own CPU count).
+  int threads = 0;
 };
 
 // Runs the study and writes its results; returns results.json's content.

@@ -1,0 +1,271 @@
+#include "evtraj/study/plan.h"
+
+#include <atomic>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "evtraj/core/error.h"
+#include "evtraj/core/progress.h"
+#include "evtraj/core/recorded.h"
+#include "stages.h"
+
+namespace evtraj::study {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+// The train tasks: runs known up front once each (the main run is also a point of Fig. 4), then
+// the Fig. 5a runs, whose windows are known only once the tracks are.
+std::vector<RunSlot> TrainSlots(const BenchConfig& config) {
+  std::vector<RunSlot> slots;
+  std::set<std::string> seen;
+  for (const RunSlot& slot : StudySlots(config)) {
+    const std::string id = slot.same_time_span
+                               ? slot.spec.strategy + "/" + std::to_string(slot.spec.parameter)
+                               : slot.spec.Label();
+    if (seen.insert(id).second) slots.push_back(slot);
+  }
+  return slots;
+}
+
+std::string SlotText(const RunSlot& slot) {
+  if (!slot.same_time_span) return slot.figure + " " + slot.spec.Label();
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "%s %s %s%g (windows of its mean rate)", slot.figure.c_str(),
+                slot.spec.strategy.c_str(), slot.spec.strategy == "spatial" ? "D" : "F",
+                slot.spec.parameter);
+  return buf;
+}
+
+struct Context {
+  BenchConfig config;
+  StageCache cache;
+  StageContext stage;
+  Context(const BenchConfig& c, const StudyOptions& o)
+      : config(WithThreads(c, o.threads)), cache(o.cache_dir) {
+    stage = {&config, &cache, o.program_version, o.quiet, o.shards};
+  }
+  Context(const Context&) = delete;
+};
+
+// The inputs of a train task, which need the collected tracks.
+struct TrainInputs {
+  StageOutput tracked;
+  std::vector<Track> tracks;
+  std::vector<Track> recorded;
+  std::string recorded_hash = "none";
+};
+
+TrainInputs LoadTrainInputs(Context& c) {
+  const StageKey track_key = TrackKey(c.config, SimulateKey(c.config));
+  EVTRAJ_CHECK(c.cache.IsComplete(track_key), "train: the track stage ", track_key.hash,
+               " is not complete in ", c.cache.root(), "; run the collect job first");
+  TrainInputs in;
+  in.tracked = TrackStage(c.stage, SimulateStage(c.stage));
+  in.tracks = LoadTracks(in.tracked, c.config.dataset.throws);
+  if (c.config.recorded.enabled) {
+    in.recorded = ReadRecordedTrajectories(c.config.recorded.path);
+    in.recorded_hash = HashRecordedDir(c.config.recorded.path);
+  }
+  return in;
+}
+
+void CheckTask(const StudyPlan& plan, const std::string& job, int task) {
+  const PlanJob& j = plan.Job(job);
+  EVTRAJ_CHECK(task >= 0 && task < static_cast<int>(j.tasks.size()), "plan job ", job, ": task ",
+               task, " out of range (it has ", j.tasks.size(), " tasks, 0..",
+               j.tasks.size() - 1, ")");
+}
+
+}  // namespace
+
+const PlanJob& StudyPlan::Job(const std::string& name) const {
+  for (const PlanJob& j : jobs)
+    if (j.name == name) return j;
+  Fail("plan: no job '", name, "' (expected data, collect, train or aggregate)");
+}
+
+StudyPlan MakePlan(const BenchConfig& config, int shards) {
+  EVTRAJ_CHECK(shards >= 1 && shards <= config.dataset.throws, "plan: --shards ", shards,
+               " out of range (expected 1..", config.dataset.throws, ", the throw count)");
+  StudyPlan plan;
+  plan.config_name = config.name;
+  plan.shards = shards;
+  PlanJob data{"data", {}, {}};
+  for (int k = 0; k < shards; ++k) {
+    const int64_t n = (config.dataset.throws - k + shards - 1) / shards;
+    data.tasks.push_back("shard " + std::to_string(k) + "/" + std::to_string(shards) + ": " +
+                         std::to_string(n) + " throws simulated, " +
+                         (config.emulation.enabled ? "emulated and tracked" : "projected"));
+  }
+  plan.jobs.push_back(data);
+  plan.jobs.push_back({"collect", {"link the shards into the track stage, tracker errors"}, {"data"}});
+  PlanJob train{"train", {}, {"collect"}};
+  for (const RunSlot& slot : TrainSlots(config)) train.tasks.push_back(SlotText(slot));
+  plan.jobs.push_back(train);
+  plan.jobs.push_back({"aggregate",
+                       {std::string(config.recorded.enabled ? "sim-to-real training, " : "") +
+                        "rates, report and plots into results/" + config.name},
+                       {"train"}});
+  return plan;
+}
+
+std::string FormatPlan(const StudyPlan& plan) {
+  std::ostringstream out;
+  out << "plan of study '" << plan.config_name << "' (" << plan.shards << " data shards):\n";
+  for (const PlanJob& j : plan.jobs) {
+    out << "  job " << j.name << ": " << j.tasks.size() << (j.tasks.size() == 1 ? " task" : " tasks");
+    if (!j.after.empty()) {
+      out << ", after";
+      for (const auto& a : j.after) out << " " << a;
+    }
+    out << "\n";
+    for (size_t t = 0; t < j.tasks.size(); ++t) out << "    [" << t << "] " << j.tasks[t] << "\n";
+  }
+  return out.str();
+}
+
+json PlanToJson(const StudyPlan& plan) {
+  json jobs = json::array();
+  for (const PlanJob& j : plan.jobs) jobs.push_back({{"name", j.name}, {"tasks", j.tasks}, {"after", j.after}});
+  return {{"config", plan.config_name}, {"shards", plan.shards}, {"jobs", jobs}};
+}
+
+void RunPlanTask(const BenchConfig& config, const StudyOptions& options, const std::string& job,
+                 int task) {
+  EVTRAJ_CHECK(options.shards >= 1, "plan task: the plan's shard count is needed (--shards N)");
+  const StudyPlan plan = MakePlan(config, options.shards);
+  CheckTask(plan, job, task);
+  Context c(config, options);
+  if (job == "data") {
+    RunDataShard(c.stage, task, options.shards);
+  } else if (job == "collect") {
+    TrackStage(c.stage, SimulateStage(c.stage));
+  } else if (job == "train") {
+    const RunSlot slot = TrainSlots(c.config)[static_cast<size_t>(task)];
+    const TrainInputs in = LoadTrainInputs(c);
+    const RunSpec spec = ResolveSlot(c.config, slot, in.tracks);
+    // A Fig. 5a run whose windows equal a run known up front is that run's task.
+    if (slot.same_time_span) {
+      for (const RunSlot& other : TrainSlots(c.config)) {
+        if (!other.same_time_span && other.spec.Label() == spec.Label()) {
+          if (!options.quiet)
+            std::fprintf(stderr, "train task %d: %s is trained by another task\n", task,
+                         spec.Label().c_str());
+          return;
+        }
+      }
+    }
+    TrainStage(c.stage, in.tracked, in.tracks, in.recorded, in.recorded_hash, spec);
+  } else {
+    RunStudy(config, options);
+  }
+}
+
+bool PlanTaskComplete(const BenchConfig& config, const StudyOptions& options,
+                      const std::string& job, int task) {
+  const StudyPlan plan = MakePlan(config, options.shards);
+  CheckTask(plan, job, task);
+  StudyOptions quiet = options;
+  quiet.quiet = true;
+  Context c(config, quiet);
+  const StageKey track_key = TrackKey(c.config, SimulateKey(c.config));
+  if (job == "data") return c.cache.IsComplete(track_key) || DataShardComplete(c.stage, task, options.shards);
+  if (job == "collect") return c.cache.IsComplete(track_key);
+  if (job == "train") {
+    if (!c.cache.IsComplete(track_key)) return false;
+    const TrainInputs in = LoadTrainInputs(c);
+    const RunSlot slot = TrainSlots(c.config)[static_cast<size_t>(task)];
+    return c.cache.IsComplete(
+        TrainKey(c.config, in.tracked.key, in.recorded_hash, ResolveSlot(c.config, slot, in.tracks)));
+  }
+  return false;
+}
+
+json RunPlanLocally(const BenchConfig& config, const StudyOptions& options, int parallel) {
+  EVTRAJ_CHECK(parallel >= 1 && parallel <= 256, "--jobs ", parallel, " out of range (expected 1..256)");
+  const StudyPlan plan = MakePlan(config, options.shards);
+  StudyOptions task_options = options;
+  task_options.threads = 1;
+  task_options.quiet = true;
+  for (const PlanJob& job : plan.jobs) {
+    if (job.name == "aggregate") break;
+    std::vector<int> todo;
+    for (int t = 0; t < static_cast<int>(job.tasks.size()); ++t)
+      if (!PlanTaskComplete(config, options, job.name, t)) todo.push_back(t);
+    Progress progress("plan " + job.name, static_cast<int64_t>(todo.size()), "tasks", options.quiet);
+    std::atomic<size_t> next{0};
+    std::mutex mutex;
+    std::exception_ptr error;
+    auto worker = [&] {
+      for (size_t i; (i = next.fetch_add(1)) < todo.size();) {
+        {
+          std::lock_guard lock(mutex);
+          if (error) return;
+        }
+        try {
+          RunPlanTask(config, task_options, job.name, todo[i]);
+        } catch (...) {
+          std::lock_guard lock(mutex);
+          if (!error) error = std::current_exception();
+          return;
+        }
+        std::lock_guard lock(mutex);
+        progress.Advance();
+      }
+    };
+    std::vector<std::thread> threads;
+    const int n = std::min<int>(parallel, static_cast<int>(todo.size()));
+    for (int k = 0; k < n; ++k) threads.emplace_back(worker);
+    for (auto& t : threads) t.join();
+    if (error) std::rethrow_exception(error);
+    progress.Finish();
+  }
+  StudyOptions aggregate = options;
+  aggregate.threads = parallel;
+  return RunStudy(config, aggregate);
+}
+
+std::string FormatPlanStatus(const BenchConfig& config, const StudyOptions& options) {
+  const StudyPlan plan = MakePlan(config, options.shards);
+  std::ostringstream out;
+  out << "study '" << config.name << "', cache " << options.cache_dir.string() << ", "
+      << plan.shards << " data shards:\n";
+  for (const PlanJob& job : plan.jobs) {
+    if (job.name == "aggregate") {
+      const fs::path results = options.results_dir.empty()
+                                   ? fs::path("results") / config.name / "results.json"
+                                   : options.results_dir / "results.json";
+      out << "  aggregate  " << (fs::exists(results) ? "results written: " : "no results yet: ")
+          << results.string() << "\n";
+      continue;
+    }
+    int complete = 0;
+    std::vector<int> pending;
+    for (int t = 0; t < static_cast<int>(job.tasks.size()); ++t) {
+      if (PlanTaskComplete(config, options, job.name, t)) {
+        ++complete;
+      } else {
+        pending.push_back(t);
+      }
+    }
+    char head[64];
+    std::snprintf(head, sizeof head, "  %-10s %d/%zu tasks complete", job.name.c_str(), complete,
+                  job.tasks.size());
+    out << head;
+    if (!pending.empty() && pending.size() <= 12) {
+      out << "; pending:";
+      for (int t : pending) out << " " << t;
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace evtraj::study
