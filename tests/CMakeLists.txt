@@ -84,3 +84,10 @@ add_test(NAME bench_ci_regression
           --out ${CMAKE_BINARY_DIR}/ci-results --check results/ci/baseline.json --quiet
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench_ci_regression PROPERTIES LABELS "bench;ci" TIMEOUT 1800)
+
+# The ci study through a real single-node Slurm cluster (tests/slurm/); skipped (77) when the
+# cluster cannot start. .ci/run installs slurm-wlm and munge.
+add_test(NAME slurm_ci_study
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_study_test.sh $<TARGET_FILE:evtraj>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm_ci_study PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77 TIMEOUT 2400)
