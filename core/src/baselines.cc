@@ -145,6 +145,58 @@ std::vector<int> FindBounces(const InputWindow& w, double prominence) {
   return bounces;
 }
 
+struct SharedFit {
+  bool ok = false;
+  Eigen::Vector3d x = Eigen::Vector3d::Zero();  // a0, a1 (over the whole window)
+  Eigen::Vector3d y = Eigen::Vector3d::Zero();  // b0, b1 of the last segment, shared b2
+};
+
+// Least squares over the segments between bounces (bounce samples left out) of
+//   y = b0_s + b1_s t + c t²   with one curvature c,   and   x = a0 + a1 t   over all samples.
+// Needs the segments to determine c: some segment of >= 3 samples, and >= 2 in the last one.
+SharedFit FitSharedCurvature(const InputWindow& w, const std::vector<int>& bounces) {
+  const int n = static_cast<int>(w.p.size());
+  std::vector<std::pair<int, int>> segments;  // [begin, end)
+  int begin = 0;
+  for (int b : bounces) {
+    segments.push_back({begin, b});
+    begin = b + 1;
+  }
+  segments.push_back({begin, n});
+  std::vector<std::pair<int, int>> used;
+  bool curvature = false;
+  for (const auto& [b, e] : segments) {
+    if (e - b >= 2) used.push_back({b, e});
+    curvature = curvature || e - b >= 3;
+  }
+  SharedFit fit;
+  if (!curvature || used.empty() || used.back().second != n || n - used.back().first < 2) return fit;
+  int rows = 0;
+  for (const auto& [b, e] : used) rows += e - b;
+  const int cols = 1 + 2 * static_cast<int>(used.size());
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(rows, cols);
+  Eigen::VectorXd y(rows);
+  int r = 0;
+  for (size_t s = 0; s < used.size(); ++s) {
+    for (int k = used[s].first; k < used[s].second; ++k, ++r) {
+      const double t = w.t_ms[k];
+      a(r, 0) = t * t;
+      a(r, 1 + 2 * s) = 1;
+      a(r, 2 + 2 * s) = t;
+      y(r) = w.p[k].y;
+    }
+  }
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+  if (qr.rank() < cols) return fit;
+  const Eigen::VectorXd c = qr.solve(y);
+  fit.y = {c(cols - 2), c(cols - 1), c(0)};
+  std::vector<double> ts(w.t_ms.begin(), w.t_ms.end()), xs;
+  for (const Point2& p : w.p) xs.push_back(p.x);
+  fit.x = FitPolynomial(ts, xs, 1);
+  fit.ok = true;
+  return fit;
+}
+
 // The ballistic path: x linear for all t, y piecewise parabolic between bounces on the line y =
 // table (y down). Segments are added lazily as later times are asked for.
 class BouncingPath {
@@ -251,6 +303,9 @@ void BallisticOptions::Validate() const {
                "BallisticOptions.bounce_prominence_px: expected > 0, got ", bounce_prominence_px);
   EVTRAJ_CHECK(min_fit_samples >= 3, "BallisticOptions.min_fit_samples: expected >= 3, got ",
                min_fit_samples);
+  EVTRAJ_CHECK(std::isnan(gravity_px_per_ms2) || std::isfinite(gravity_px_per_ms2),
+               "BallisticOptions.gravity_px_per_ms2: expected a finite value or NaN, got ",
+               gravity_px_per_ms2);
 }
 
 std::vector<double> PredictConstantVelocity(const WindowSet& windows,
@@ -304,8 +359,28 @@ std::vector<double> PredictBallistic(const WindowSet& windows, const BallisticOp
       xs.push_back(w.p[k].x);
       ys.push_back(w.p[k].y);
     }
-    BouncingPath path(FitPolynomial(t, xs, 1), FitPolynomial(t, ys, 2), t.front() - 1e-9, table,
-                      options.restitution);
+    Eigen::Vector3d fx = FitPolynomial(t, xs, 1), fy = FitPolynomial(t, ys, 2);
+    const double g = options.gravity_px_per_ms2;
+    if (std::isfinite(g)) {
+      // known gravity: fit y - g t² with a line, x over the whole window when it is continuous
+      std::vector<double> rest;
+      for (size_t k = 0; k < t.size(); ++k) rest.push_back(ys[k] - g * t[k] * t[k]);
+      fy = FitPolynomial(t, rest, 1);
+      fy(2) = g;
+      std::vector<double> all_t(w.t_ms.begin(), w.t_ms.end()), all_x;
+      for (const Point2& p : w.p) all_x.push_back(p.x);
+      fx = FitPolynomial(all_t, all_x, 1);
+    }
+    // A few samples after the last bounce do not determine a curvature (noise makes it explode
+    // over a 200 ms horizon): gravity is the same on every segment, so fit it on all of them.
+    if (!std::isfinite(g) && !bounces.empty() && begin == bounces.back() + 1) {
+      const SharedFit shared = FitSharedCurvature(w, bounces);
+      if (shared.ok) {
+        fy = shared.y;
+        fx = shared.x;
+      }
+    }
+    BouncingPath path(fx, fy, t.front() - 1e-9, table, options.restitution);
     PlaceArrivals(w, options.arrival, std::ref(path), windows.w_out,
                   out.data() + i * windows.w_out * 3);
   }
@@ -329,6 +404,23 @@ double EstimateTableLinePx(const WindowSet& windows, double bounce_prominence_px
     median = 0.5 * (median + *std::max_element(rows.begin(), rows.begin() + mid));
   }
   return median;
+}
+
+double EstimateGravityPxPerMs2(const WindowSet& windows, double bounce_prominence_px) {
+  CheckWindows(windows, "EstimateGravityPxPerMs2");
+  std::vector<double> curvatures;
+  for (size_t i = 0; i < windows.size(); ++i) {
+    const InputWindow w = ReadInput(windows.input(i), windows.w_in);
+    if (windows.w_in < 4 || w.t_ms.back() - w.t_ms.front() < 40) continue;
+    if (!FindBounces(w, bounce_prominence_px).empty()) continue;
+    std::vector<double> ys;
+    for (const Point2& p : w.p) ys.push_back(p.y);
+    curvatures.push_back(FitPolynomial(w.t_ms, ys, 2)(2));
+  }
+  if (curvatures.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const size_t mid = curvatures.size() / 2;
+  std::nth_element(curvatures.begin(), curvatures.begin() + mid, curvatures.end());
+  return curvatures[mid];
 }
 
 }  // namespace evtraj

@@ -200,6 +200,70 @@ TEST(Ballistic, FindsTheTableLineInItsInput) {
   EXPECT_LT(e.spatial_rmse_px, 1e-4);
 }
 
+// Tracker-like noise: ±amplitude px, deterministic.
+std::vector<Sample> Noisy(std::vector<Sample> s, double amplitude) {
+  for (size_t k = 0; k < s.size(); ++k) {
+    s[k].x += amplitude * std::sin(1.7 * k);
+    s[k].y += amplitude * std::cos(2.3 * k);
+  }
+  return s;
+}
+
+// The windows of `all` whose last input is `since` samples after sample `bounce`, for since in
+// [lo, hi].
+WindowSet WindowsAfter(const WindowSet& all, int bounce, int lo, int hi) {
+  WindowSet some = all;
+  some.inputs.clear();
+  some.targets.clear();
+  some.trajectory.clear();
+  some.t_now_us.clear();
+  for (size_t w = 0; w < all.size(); ++w) {
+    const int since = static_cast<int>(w) + all.w_in - bounce;
+    if (since < lo || since > hi) continue;
+    some.inputs.insert(some.inputs.end(), all.input(w), all.input(w) + 3 * all.w_in);
+    some.targets.insert(some.targets.end(), all.target(w), all.target(w) + 3 * all.w_out);
+    some.trajectory.push_back(0);
+    some.t_now_us.push_back(all.t_now_us[w]);
+  }
+  return some;
+}
+
+TEST(Ballistic, EstimatesImageGravityFromWindowsWithoutBounces) {
+  const WindowSet all = WindowsOf(SampleFixed(BouncingAt, 4, 250), 20, 45);
+  EXPECT_NEAR(EstimateGravityPxPerMs2(all), kAccel, 1e-9);
+  // windows spanning < 40 ms tell nothing
+  EXPECT_TRUE(std::isnan(EstimateGravityPxPerMs2(WindowsOf(SampleFixed(BouncingAt, 1, 100), 20, 5))));
+}
+
+TEST(Ballistic, FreshBounceSharesTheCurvatureOfTheWholeWindow) {
+  // 5 ms samples with 1 px of noise, a bounce 4..6 samples back: a free parabola on those few
+  // samples explodes over 45 samples; the curvature shared with the pre-bounce segment does not
+  const double t_bounce = std::sqrt(100 / kAccel);
+  std::vector<Sample> s;
+  for (int k = 0; k < 200; ++k) s.push_back(BouncingAt(t_bounce - 40 * 5 + k * 5));
+  const WindowSet some = WindowsAfter(WindowsOf(Noisy(s, 1.0), 20, 45), 40, 4, 6);
+  ASSERT_EQ(some.size(), 3u);
+  BallisticOptions o;
+  o.restitution = kRestitution;
+  const double shared = ComputeErrors(some, PredictBallistic(some, o)).spatial_rmse_px;
+  EXPECT_LT(shared, 10) << "RMSE over 45 samples of 5 ms";
+}
+
+TEST(Ballistic, KnownGravityRescuesSparseWindows) {
+  // 20 ms samples, 5 inputs, 10 outputs, 1 px noise: the free fit's curvature is noise
+  const WindowSet set = WindowsOf(Noisy(SampleFixed(BouncingAt, 20, 60), 1.0), 5, 10);
+  BallisticOptions free;
+  free.restitution = kRestitution;
+  free.table_line_px = kTable;
+  BallisticOptions known = free;
+  known.gravity_px_per_ms2 = kAccel;
+  const double e_free = ComputeErrors(set, PredictBallistic(set, free)).spatial_rmse_px;
+  const double e_known = ComputeErrors(set, PredictBallistic(set, known)).spatial_rmse_px;
+  EXPECT_LT(e_known, 0.5 * e_free) << e_known << " vs " << e_free;
+  known.gravity_px_per_ms2 = INFINITY;
+  EXPECT_THROW(PredictBallistic(set, known), Error);
+}
+
 TEST(Baselines, RejectBadInput) {
   WindowSet set = WindowsOf(SampleFixed(Line(), 5, 80), 20, 10);
   ConstantVelocityOptions cv;

@@ -35,6 +35,7 @@ constexpr int kSimulateStageVersion = 1;
 constexpr int kTrackStageVersion = 1;
 constexpr int kTrainStageVersion = 1;
 constexpr int kRecordedStageVersion = 2;  // 2: + the synthetic + recorded model
+constexpr int kBaselineStageVersion = 1;
 
 std::string TrajectoryName(int64_t i, const char* extension) {
   char buf[64];
@@ -92,6 +93,27 @@ json EvaluateAll(const Seq2SeqModel* model, const WindowSet& set, const Baseline
     out["ballistic"] = ErrorsToJson(ComputeErrors(set, PredictBallistic(set, ballistic)));
   }
   return out;
+}
+
+// The two baselines on `set`, the ballistic one with `ballistic`'s fitted table line and gravity.
+json EvaluateBaselines(const WindowSet& set, const BallisticOptions& ballistic) {
+  json out = json::object();
+  if (set.size() == 0) return out;
+  out["constant_velocity"] = ErrorsToJson(ComputeErrors(set, PredictConstantVelocity(set)));
+  out["ballistic"] = ErrorsToJson(ComputeErrors(set, PredictBallistic(set, ballistic)));
+  return out;
+}
+
+// The ballistic baseline's free parameters fitted on training windows, as JSON (finite only).
+BallisticOptions FitBallistic(const WindowSet& train, double restitution, json* fitted) {
+  BallisticOptions b;
+  b.restitution = restitution;
+  b.table_line_px = train.size() > 0 ? EstimateTableLinePx(train) : NAN;
+  b.gravity_px_per_ms2 = train.size() > 0 ? EstimateGravityPxPerMs2(train) : NAN;
+  *fitted = {{"restitution", restitution}};
+  if (std::isfinite(b.table_line_px)) (*fitted)["table_line_px"] = b.table_line_px;
+  if (std::isfinite(b.gravity_px_per_ms2)) (*fitted)["gravity_px_per_ms2"] = b.gravity_px_per_ms2;
+  return b;
 }
 
 json TrainingToJson(const TrainSummary& s) {
@@ -520,11 +542,72 @@ StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
                                {"validation", dataset.split.validation},
                                {"test", dataset.split.test}}},
                     {"training", TrainingToJson(trained)}};
-    summary["test"] = EvaluateAll(&model, dataset.test, c.baselines);
+    // The baselines are their own stage (BaselineStage), evaluated on the same windows.
+    summary["test"] = EvaluateAll(&model, dataset.test, {false, 0.8});
     if (!recorded.empty()) {
       const WindowSet rec = MakeWindows(SampleAll(recorded, sampler), d.windows);
-      summary["recorded"] = EvaluateAll(&model, rec, c.baselines);
+      summary["recorded"] = EvaluateAll(&model, rec, {false, 0.8});
       summary["recorded_rates"] = RatesToJson(ComputeRateStats(SampleAll(recorded, sampler)));
+    }
+    return summary;
+  });
+}
+
+namespace {
+// The recorded set is small (70 throws): a larger test share keeps its RMSE meaningful.
+SplitOptions RecordedSplit(uint64_t seed) {
+  SplitOptions split;
+  split.train_fraction = 0.7;
+  split.validation_fraction = 0.1;
+  split.seed = seed;
+  return split;
+}
+}  // namespace
+
+StageOutput BaselineStage(const StageContext& context, const StageOutput& tracked,
+                          const std::vector<Track>& tracks, const std::vector<Track>& recorded,
+                          const std::string& recorded_hash, const RunSpec& run) {
+  const BenchConfig& c = *context.config;
+  StageKey key = MakeStageKey(
+      "baselines", {{"tracks", tracked.key.hash},
+                    {"strategy", run.strategy},
+                    {"parameter", run.parameter},
+                    {"w_in", run.w_in},
+                    {"w_out", run.w_out},
+                    {"train_fraction", c.split.train_fraction()},
+                    {"validation_fraction", c.split.validation_fraction()},
+                    {"split_seed", c.training.seed},
+                    {"flips", c.dataset.flips},
+                    {"restitution", c.baselines.restitution},
+                    {"recorded", recorded_hash},
+                    {"version", kBaselineStageVersion}});
+  return RunCached(context, std::move(key), [&](const fs::path&) {
+    const SamplerOptions sampler = ToSampler(run);
+    DatasetOptions d;
+    d.windows.w_in = run.w_in;
+    d.windows.w_out = run.w_out;
+    d.split.train_fraction = c.split.train_fraction();
+    d.split.validation_fraction = c.split.validation_fraction();
+    d.split.seed = c.training.seed;
+    d.flip_x = c.dataset.flips;
+    const Dataset dataset = BuildDataset(SampleAll(tracks, sampler), d);
+    json fitted;
+    const BallisticOptions ballistic = FitBallistic(dataset.train, c.baselines.restitution, &fitted);
+    json summary = {{"label", run.Label()}, {"fitted", fitted}};
+    summary["test"] = EvaluateBaselines(dataset.test, ballistic);
+    if (!recorded.empty()) {
+      const std::vector<Track> rec = SampleAll(recorded, sampler);
+      // all recorded throws with the synthetic fit, as the synthetic-trained LSTM sees them
+      summary["recorded"] = EvaluateBaselines(MakeWindows(rec, d.windows), ballistic);
+      // the held-out recorded split of the sim-to-real comparison, fitted on its training split
+      DatasetOptions rd = d;
+      rd.split = RecordedSplit(c.training.seed);
+      const Dataset rec_set = BuildDataset(rec, rd);
+      json rec_fitted;
+      const BallisticOptions rec_ballistic =
+          FitBallistic(rec_set.train, c.baselines.restitution, &rec_fitted);
+      summary["recorded_held_out"] = EvaluateBaselines(rec_set.test, rec_ballistic);
+      summary["fitted_recorded"] = rec_fitted;
     }
     return summary;
   });
@@ -535,11 +618,7 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
                           const std::string& recorded_hash, const RunSpec& run) {
   const BenchConfig& c = *context.config;
   const SamplerOptions sampler = ToSampler(run);
-  // The recorded set is small (70 throws): a larger test share keeps its RMSE meaningful.
-  SplitOptions split;
-  split.train_fraction = 0.7;
-  split.validation_fraction = 0.1;
-  split.seed = c.training.seed;
+  const SplitOptions split = RecordedSplit(c.training.seed);
   StageKey key = MakeStageKey("recorded", {{"synthetic_run", synthetic_run.key.hash},
                                            {"recorded", recorded_hash},
                                            {"train_fraction", split.train_fraction},
@@ -594,7 +673,7 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
                     {"training_mixed", TrainingToJson(mixed_trained)},
                     {"mixed_train_windows", {{"synthetic", synthetic_set.train.size()},
                                              {"recorded", dataset.train.size()}}}};
-    summary["trained_on_recorded"] = EvaluateAll(&real, dataset.test, c.baselines);
+    summary["trained_on_recorded"] = EvaluateAll(&real, dataset.test, {false, 0.8});
     summary["trained_on_synthetic_plus_recorded"] = EvaluateAll(&mixed, dataset.test, {false, 0.8});
     summary["trained_on_synthetic"] = EvaluateAll(&synthetic, dataset.test, {false, 0.8});
     return summary;

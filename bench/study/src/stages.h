@@ -63,6 +63,13 @@ StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
                        const std::vector<Track>& tracks, const std::vector<Track>& recorded,
                        const std::string& recorded_hash, const RunSpec& run);
 
+// Constant velocity and ballistic + bounce on the windows of `run`: the synthetic test split and,
+// with recorded trajectories, all of them and their held-out split of RecordedStage. The
+// ballistic table line and gravity are fitted on the matching training windows.
+StageOutput BaselineStage(const StageContext& context, const StageOutput& tracked,
+                          const std::vector<Track>& tracks, const std::vector<Track>& recorded,
+                          const std::string& recorded_hash, const RunSpec& run);
+
 // Sim-to-real: on the same held-out recorded trajectories, the synthetic model of
 // `synthetic_run` against one trained on the recorded training split and one trained on both
 // (the synthetic run's training windows + the recorded ones).

@@ -75,7 +75,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   std::set<std::string> labels;
   for (const auto& [figure, spec] : runs) labels.insert(spec.Label());
   Progress progress("study runs", static_cast<int64_t>(labels.size()), "runs", options.quiet);
-  std::map<std::string, StageOutput> done;
+  std::map<std::string, StageOutput> done, baselines;
   json run_results = json::object();
   json figures = {{"fig4a", json::array()}, {"fig4b", json::array()}, {"fig5a", json::array()}};
   for (const auto& [figure, spec] : runs) {
@@ -84,6 +84,15 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
       done[label] = TrainStage(context, tracked, tracks, recorded, recorded_hash, spec);
       timings["train/" + label] = done[label].seconds;
       run_results[label] = done[label].summary;
+      if (config.baselines.enabled) {
+        baselines[label] = BaselineStage(context, tracked, tracks, recorded, recorded_hash, spec);
+        const json& b = baselines[label].summary;
+        for (const char* set : {"test", "recorded"}) {
+          if (!b.contains(set)) continue;
+          for (const auto& [predictor, errors] : b[set].items()) run_results[label][set][predictor] = errors;
+        }
+        run_results[label]["baselines_fitted"] = b["fitted"];
+      }
       progress.Advance();
     }
     if (figure != "main") figures[figure].push_back(label);
@@ -99,6 +108,12 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
                                           recorded_hash, main_run);
     timings["recorded"] = gap.seconds;
     results["sim_to_real"] = gap.summary;
+    if (baselines.count(main_run.Label())) {
+      const json& b = baselines.at(main_run.Label()).summary;
+      for (const auto& [predictor, errors] : b["recorded_held_out"].items())
+        results["sim_to_real"]["trained_on_recorded"][predictor] = errors;
+      results["sim_to_real"]["baselines_fitted"] = b["fitted_recorded"];
+    }
   }
 
   timings["total"] =

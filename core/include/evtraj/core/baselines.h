@@ -58,6 +58,10 @@ struct BallisticOptions {
   // samples before it (and reflects at it); with fewer on both sides, the last min_fit_samples
   // inputs. >= 3. Default 4.
   int min_fit_samples = 4;
+  // Curvature of y(t) in the image (px/ms², y down: > 0), i.e. gravity as the camera sees it.
+  // NaN (default): fitted per window. Known (EstimateGravityPxPerMs2() on training windows), it
+  // replaces the fitted one: short or sparse windows then extrapolate with the right gravity.
+  double gravity_px_per_ms2 = std::numeric_limits<double>::quiet_NaN();
   ArrivalRule arrival = ArrivalRule::kMoreRegular;
 
   void Validate() const;
@@ -66,6 +70,8 @@ struct BallisticOptions {
 // Ballistic extrapolation with a bounce model, fitted in image space by least squares (Eigen) on
 // the input samples after the last bounce (the bounce sample excluded):
 //   x(t) = a0 + a1 t,   y(t) = b0 + b1 t + b2 t²   (y down, t in ms, now = 0).
+// When the window holds a bounce, b2 (gravity) is shared by every segment between bounces and x
+// is fitted over the whole window: the few samples after a fresh bounce fix b0 and b1 only.
 // The predicted path is reflected at the table line: when y(t) reaches it moving down, the
 // vertical velocity becomes -restitution times itself, x continues, and the same curvature b2
 // carries on (further bounces alike). The table line is the y of the last bounce sample seen in
@@ -82,5 +88,9 @@ std::vector<double> PredictBallistic(const WindowSet& windows,
 // The median y of the bounces (as BallisticOptions detects them) seen in the inputs of `windows`,
 // or NaN when there is none: a table line for windows that contain no bounce.
 double EstimateTableLinePx(const WindowSet& windows, double bounce_prominence_px = 1.5);
+
+// The median curvature b2 of y(t) (px/ms²) fitted on the inputs of the windows of `windows` that
+// hold no bounce and span >= 40 ms, or NaN when there is none: image-plane gravity.
+double EstimateGravityPxPerMs2(const WindowSet& windows, double bounce_prominence_px = 1.5);
 
 }  // namespace evtraj
