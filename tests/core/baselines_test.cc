@@ -170,36 +170,6 @@ TEST(Ballistic, ReflectsAtTheTableLine) {
   EXPECT_GT(unknown.spatial_rmse_px, 10);
 }
 
-TEST(Ballistic, FindsTheTableLineInItsInput) {
-  // samples every 4 ms from t = 3.6 ms put one exactly on the first bounce (223.6 ms)
-  const double t_bounce = std::sqrt(100 / kAccel);
-  std::vector<Sample> s;
-  for (int k = 0; k < 200; ++k) s.push_back(BouncingAt(t_bounce - 55 * 4 + k * 4));
-  const WindowSet all = WindowsOf(s, 20, 45);
-  EXPECT_NEAR(EstimateTableLinePx(all), kTable, 1e-9);
-  // windows with the bounce 1..15 samples back: the post-bounce fit and the reflection at the
-  // line found in the input predict exactly, no table line given
-  WindowSet some = all;
-  some.inputs.clear();
-  some.targets.clear();
-  some.trajectory.clear();
-  some.t_now_us.clear();
-  for (size_t w = 0; w < all.size(); ++w) {
-    // window w ends at sample w + 20; the bounce is sample 55
-    const int since_bounce = static_cast<int>(w) + 20 - 55;
-    if (since_bounce < 4 || since_bounce > 15) continue;
-    some.inputs.insert(some.inputs.end(), all.input(w), all.input(w) + 60);
-    some.targets.insert(some.targets.end(), all.target(w), all.target(w) + 135);
-    some.trajectory.push_back(0);
-    some.t_now_us.push_back(all.t_now_us[w]);
-  }
-  ASSERT_GT(some.size(), 5u);
-  BallisticOptions options;
-  options.restitution = kRestitution;
-  const PredictionErrors e = ComputeErrors(some, PredictBallistic(some, options));
-  EXPECT_LT(e.spatial_rmse_px, 1e-4);
-}
-
 // Tracker-like noise: ±amplitude px, deterministic.
 std::vector<Sample> Noisy(std::vector<Sample> s, double amplitude) {
   for (size_t k = 0; k < s.size(); ++k) {
@@ -226,6 +196,23 @@ WindowSet WindowsAfter(const WindowSet& all, int bounce, int lo, int hi) {
     some.t_now_us.push_back(all.t_now_us[w]);
   }
   return some;
+}
+
+TEST(Ballistic, FindsTheTableLineInItsInput) {
+  // samples every 4 ms from t = 3.6 ms put one exactly on the first bounce (223.6 ms)
+  const double t_bounce = std::sqrt(100 / kAccel);
+  std::vector<Sample> s;
+  for (int k = 0; k < 200; ++k) s.push_back(BouncingAt(t_bounce - 55 * 4 + k * 4));
+  const WindowSet all = WindowsOf(s, 20, 45);
+  EXPECT_NEAR(EstimateTableLinePx(all), kTable, 1e-9);
+  // windows with the bounce 4..15 samples back: the post-bounce fit and the reflection at the
+  // line found in the input predict exactly, no table line given
+  const WindowSet some = WindowsAfter(all, 55, 4, 15);
+  ASSERT_GT(some.size(), 5u);
+  BallisticOptions options;
+  options.restitution = kRestitution;
+  const PredictionErrors e = ComputeErrors(some, PredictBallistic(some, options));
+  EXPECT_LT(e.spatial_rmse_px, 1e-4);
 }
 
 TEST(Ballistic, EstimatesImageGravityFromWindowsWithoutBounces) {

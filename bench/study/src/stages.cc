@@ -479,22 +479,42 @@ std::vector<Track> LoadTracks(const StageOutput& tracked, int64_t count) {
   return tracks;
 }
 
+namespace {
+
+// The windows of a run, as key fields: what its dataset is made of.
+json RunWindowsKey(const BenchConfig& c, const std::string& tracked_hash, const RunSpec& run,
+                   const std::string& recorded_hash) {
+  return {{"tracks", tracked_hash},
+          {"strategy", run.strategy},
+          {"parameter", run.parameter},
+          {"w_in", run.w_in},
+          {"w_out", run.w_out},
+          {"train_fraction", c.split.train_fraction()},
+          {"validation_fraction", c.split.validation_fraction()},
+          {"flips", c.dataset.flips},
+          {"recorded", recorded_hash}};
+}
+
+DatasetOptions RunDataset(const BenchConfig& c, const RunSpec& run) {
+  DatasetOptions d;
+  d.windows.w_in = run.w_in;
+  d.windows.w_out = run.w_out;
+  d.split.train_fraction = c.split.train_fraction();
+  d.split.validation_fraction = c.split.validation_fraction();
+  d.split.seed = c.training.seed;
+  d.flip_x = c.dataset.flips;
+  return d;
+}
+
+}  // namespace
+
 StageKey TrainKey(const BenchConfig& c, const StageKey& tracked, const std::string& recorded_hash,
                   const RunSpec& run) {
-  json key_json = {{"tracks", tracked.hash},
-                   {"strategy", run.strategy},
-                   {"parameter", run.parameter},
-                   {"w_in", run.w_in},
-                   {"w_out", run.w_out},
-                   {"train_fraction", c.split.train_fraction()},
-                   {"validation_fraction", c.split.validation_fraction()},
-                   {"flips", c.dataset.flips},
-                   {"training", TrainingKey(c.training)},
-                   {"baselines", {{"enabled", c.baselines.enabled},
-                                  {"restitution", c.baselines.restitution}}},
-                   {"recorded", recorded_hash},
-                   {"version", kTrainStageVersion}};
-  return MakeStageKey("train", std::move(key_json));
+  json key = RunWindowsKey(c, tracked.hash, run, recorded_hash);
+  key["training"] = TrainingKey(c.training);
+  key["baselines"] = {{"enabled", c.baselines.enabled}, {"restitution", c.baselines.restitution}};
+  key["version"] = kTrainStageVersion;
+  return MakeStageKey("train", std::move(key));
 }
 
 StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
@@ -506,13 +526,7 @@ StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
   const TrainOptions train_options = ToTrainOptions(context, key);
   return RunCached(context, std::move(key), [&](const fs::path& dir) {
     const std::vector<Track> sampled = SampleAll(tracks, sampler);
-    DatasetOptions d;
-    d.windows.w_in = run.w_in;
-    d.windows.w_out = run.w_out;
-    d.split.train_fraction = c.split.train_fraction();
-    d.split.validation_fraction = c.split.validation_fraction();
-    d.split.seed = c.training.seed;
-    d.flip_x = c.dataset.flips;
+    const DatasetOptions d = RunDataset(c, run);
     const Dataset dataset = BuildDataset(sampled, d);
     EVTRAJ_CHECK(dataset.train.size() > 0, "run ", run.Label(),
                  ": no training windows — the sampled trajectories are shorter than w_in + w_out + 1 = ",
@@ -568,28 +582,14 @@ StageOutput BaselineStage(const StageContext& context, const StageOutput& tracke
                           const std::vector<Track>& tracks, const std::vector<Track>& recorded,
                           const std::string& recorded_hash, const RunSpec& run) {
   const BenchConfig& c = *context.config;
-  StageKey key = MakeStageKey(
-      "baselines", {{"tracks", tracked.key.hash},
-                    {"strategy", run.strategy},
-                    {"parameter", run.parameter},
-                    {"w_in", run.w_in},
-                    {"w_out", run.w_out},
-                    {"train_fraction", c.split.train_fraction()},
-                    {"validation_fraction", c.split.validation_fraction()},
-                    {"split_seed", c.training.seed},
-                    {"flips", c.dataset.flips},
-                    {"restitution", c.baselines.restitution},
-                    {"recorded", recorded_hash},
-                    {"version", kBaselineStageVersion}});
+  json key_json = RunWindowsKey(c, tracked.key.hash, run, recorded_hash);
+  key_json["split_seed"] = c.training.seed;
+  key_json["restitution"] = c.baselines.restitution;
+  key_json["version"] = kBaselineStageVersion;
+  StageKey key = MakeStageKey("baselines", std::move(key_json));
   return RunCached(context, std::move(key), [&](const fs::path&) {
     const SamplerOptions sampler = ToSampler(run);
-    DatasetOptions d;
-    d.windows.w_in = run.w_in;
-    d.windows.w_out = run.w_out;
-    d.split.train_fraction = c.split.train_fraction();
-    d.split.validation_fraction = c.split.validation_fraction();
-    d.split.seed = c.training.seed;
-    d.flip_x = c.dataset.flips;
+    const DatasetOptions d = RunDataset(c, run);
     const Dataset dataset = BuildDataset(SampleAll(tracks, sampler), d);
     json fitted;
     const BallisticOptions ballistic = FitBallistic(dataset.train, c.baselines.restitution, &fitted);
@@ -628,11 +628,8 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
                                            {"version", kRecordedStageVersion}});
   const TrainOptions train_options = ToTrainOptions(context, key);
   return RunCached(context, std::move(key), [&](const fs::path& dir) {
-    DatasetOptions d;
-    d.windows.w_in = run.w_in;
-    d.windows.w_out = run.w_out;
+    DatasetOptions d = RunDataset(c, run);
     d.split = split;
-    d.flip_x = c.dataset.flips;
     const Dataset dataset = BuildDataset(SampleAll(recorded, sampler), d);
     EVTRAJ_CHECK(dataset.train.size() > 0 && dataset.test.size() > 0,
                  "recorded trajectories: too few windows for w_in + w_out = ", run.w_in + run.w_out);
@@ -643,10 +640,7 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
 
     // Synthetic + recorded: the synthetic run's own training windows (same split) beside the
     // recorded ones, validated on the recorded validation split.
-    DatasetOptions sd = d;
-    sd.split.train_fraction = c.split.train_fraction();
-    sd.split.validation_fraction = c.split.validation_fraction();
-    const Dataset synthetic_set = BuildDataset(SampleAll(tracks, sampler), sd);
+    const Dataset synthetic_set = BuildDataset(SampleAll(tracks, sampler), RunDataset(c, run));
     const WindowSet mixed_train = ConcatWindows(synthetic_set.train, dataset.train);
     if (!context.quiet) {
       std::fprintf(stderr, "recorded: %zu recorded + %zu synthetic training windows\n",
