@@ -100,6 +100,10 @@ TEST(StageCache, ListsStagesAndRejectsBadMarkers) {
   const StageKey b = MakeStageKey("evaluate", {{"model", a.hash}});
   cache.Run(a, [](const fs::path&) { return nlohmann::json{{"val_loss", 0.5}}; });
   cache.Begin(b);
+  // what else lives under the root is not a stage
+  fs::create_directories(cache.root() / "checkpoints" / ("train-" + a.hash));
+  fs::create_directories(cache.root() / "shards" / ("track-" + a.hash) / "0-of-2");
+  fs::create_directories(cache.root() / "slurm" / "ci-2" / "logs");
   const auto status = cache.List();
   ASSERT_EQ(status.size(), 2u);
   EXPECT_EQ(status[0].stage, "evaluate");

@@ -132,7 +132,12 @@ std::vector<StageStatus> StageCache::List() const {
   for (const auto& stage_dir : fs::directory_iterator(root_)) {
     if (!stage_dir.is_directory()) continue;
     for (const auto& hash_dir : fs::directory_iterator(stage_dir.path())) {
-      if (!hash_dir.is_directory()) continue;
+      // Stage directories are named by their 16-hex-digit hash; the root also holds training
+      // checkpoints, data shards and Slurm scripts, which are not stages.
+      const std::string name = hash_dir.path().filename().string();
+      if (!hash_dir.is_directory() || name.size() != 16 ||
+          name.find_first_not_of("0123456789abcdef") != std::string::npos)
+        continue;
       StageStatus s;
       s.stage = stage_dir.path().filename().string();
       s.hash = hash_dir.path().filename().string();
