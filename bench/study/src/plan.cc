@@ -264,6 +264,24 @@ std::string FormatPlanStatus(const BenchConfig& config, const StudyOptions& opti
       for (int t : pending) out << " " << t;
     }
     out << "\n";
+    // A data shard in progress: how many of its throws are emulated (their .json is written last).
+    if (job.name == "data" && config.emulation.enabled) {
+      const BenchConfig c = WithThreads(config, options.threads);
+      const fs::path shards =
+          options.cache_dir / "shards" / ("track-" + TrackKey(c, SimulateKey(c)).hash);
+      for (int t : pending) {
+        const fs::path events =
+            shards / (std::to_string(t) + "-of-" + std::to_string(plan.shards)) / "events";
+        if (!fs::is_directory(events)) continue;
+        int64_t done = 0;
+        for (const auto& e : fs::directory_iterator(events)) {
+          const std::string name = e.path().filename().string();
+          done += name.rfind("trajectory_", 0) == 0 && e.path().extension() == ".json" ? 1 : 0;
+        }
+        const int64_t total = (config.dataset.throws - t + plan.shards - 1) / plan.shards;
+        out << "             shard " << t << ": " << done << "/" << total << " throws emulated\n";
+      }
+    }
   }
   return out.str();
 }
