@@ -7,9 +7,12 @@
 #include <cmath>
 #include <filesystem>
 
+#include <unistd.h>
+
 #include "evtraj/core/atomic_file.h"
 #include "evtraj/study/cache.h"
 #include "evtraj/study/config.h"
+#include "../shared_data.h"
 
 namespace evtraj::study {
 namespace {
@@ -17,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-std::string TinyConfig(int epochs) {
+std::string TinyConfig(int epochs, const std::string& recorded = R"({"enabled": false})") {
   return R"({
     "name": "tiny",
     "scene": ")" + (fs::path(EVTRAJ_SOURCE_DIR) / "scenes/icub_table.json").string() + R"(",
@@ -29,7 +32,7 @@ std::string TinyConfig(int epochs) {
     "training": {"epochs": )" + std::to_string(epochs) + R"(, "batch": 64, "learning_rate": 0.01,
                  "hidden": 8, "decoder": "repeat", "seed": 1, "threads": 1},
     "baselines": {"enabled": true, "restitution": 0.8},
-    "recorded": {"enabled": false}
+    "recorded": )" + recorded + R"(
   })";
 }
 
@@ -75,6 +78,43 @@ TEST(Study, RunsEndToEndAndReusesItsStages) {
   EXPECT_EQ(complete_stages(), stages + first["runs"].size());
   EXPECT_NE(third["runs"]["spatial_D4_in10_out15"]["training"]["epochs_done"],
             first["runs"]["spatial_D4_in10_out15"]["training"]["epochs_done"]);
+}
+
+TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
+  EVTRAJ_REQUIRE_SHARED("recorded/trajectories");
+  const fs::path root = fs::temp_directory_path() / ("evtraj_study_recorded_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  StudyOptions options;
+  options.cache_dir = root / "cache";
+  options.results_dir = root / "results";
+  options.quiet = true;
+  const std::string recorded = R"({"enabled": true, "path": ")" +
+                               (testing::SharedDir() / "recorded/trajectories").string() + R"("})";
+  const json r = RunStudy(ParseBenchConfig(TinyConfig(3, recorded), "tiny.json", root), options);
+  auto finite_positive = [](const json& errors) {
+    const double e = errors["spatial_rmse_px"].get<double>();
+    return std::isfinite(e) && e > 0;
+  };
+  // A model trained on synthetic data has a finite RMSE on all 70 recorded trajectories...
+  const json& main_run = r["runs"]["spatial_D4_in10_out15"];
+  EXPECT_TRUE(finite_positive(main_run["recorded"]["lstm"]));
+  EXPECT_TRUE(finite_positive(main_run["recorded"]["ballistic"]));
+  // ...and beside the recorded-trained and mixed models on the held-out recorded split.
+  for (const char* model : {"trained_on_synthetic", "trained_on_recorded",
+                            "trained_on_synthetic_plus_recorded"})
+    EXPECT_TRUE(finite_positive(r["sim_to_real"][model]["lstm"])) << model;
+  EXPECT_TRUE(finite_positive(r["sim_to_real"]["trained_on_recorded"]["constant_velocity"]));
+  EXPECT_GT(r["sim_to_real"]["mixed_train_windows"]["synthetic"].get<int>(), 0);
+  EXPECT_GT(r["sim_to_real"]["mixed_train_windows"]["recorded"].get<int>(), 0);
+  // The shape table covers both sets; the recorded balls travel right to left, as the scene's.
+  EXPECT_EQ(r["sim_vs_recorded"]["recorded"]["trajectories"], 70);
+  EXPECT_EQ(r["sim_vs_recorded"]["synthetic"]["trajectories"], 8);
+  EXPECT_LT(r["sim_vs_recorded"]["recorded"]["u_travel_px"]["median"].get<double>(), -200);
+  EXPECT_LT(r["sim_vs_recorded"]["synthetic"]["u_travel_px"]["median"].get<double>(), -200);
+  EXPECT_TRUE(fs::exists(options.results_dir / "sim_vs_recorded.png"));
+  const std::string report = ReadFile(options.results_dir / "report.md");
+  EXPECT_NE(report.find("trained on synthetic + recorded"), std::string::npos);
+  fs::remove_all(root);
 }
 
 }  // namespace
