@@ -25,7 +25,7 @@ struct FrameTimingOptions {
   // clamped to [min_frame_interval_us, max_frame_interval_us].
   bool adaptive = false;
   // Fixed frame rate, Hz. Default 1000: on the default scene the fastest in-view ball image
-  // speed is 869 px/s (20 trajectories, seed 1), so it moves <= 0.87 px between frames
+  // speed is 922 px/s (20 trajectories, seed 1), so it moves <= 0.92 px between frames
   // (docs/emulator.md).
   double frame_rate_hz = 1000.0;
   // Adaptive: the largest expected change of the filtered log signal per frame, as a
