@@ -76,6 +76,7 @@ json Figures(const json& results) {
   out["track"] = results["track"];
   out["track"].erase("emulate_seconds");
   out["track"].erase("shards");
+  out["track"].erase("stage_seconds");
   return out;
 }
 

@@ -107,6 +107,39 @@ void StrategyPlot(const json& results, const fs::path& path) {
   if (!p.series.empty()) plot::WritePng(path, p);
 }
 
+// Fig. 5a on the recorded trajectories (trained and tested on them): LSTM and ballistic.
+void RecordedStrategyPlot(const json& sweep, const fs::path& path) {
+  plot::LinePlot p;
+  p.title = "Recorded trajectories: spatial RMSE vs mean sampling rate (same time windows)";
+  p.x_axis.label = "mean sampling rate on the recorded trajectories (Hz)";
+  p.y_axis.label = "spatial RMSE (px), recorded test split";
+  const char* strategies[] = {"spatial", "fixed"};
+  const char* names[] = {"spatial (D px)", "fixed-rate (F ms)"};
+  const size_t shown[] = {0, 2};  // LSTM, ballistic
+  for (size_t k : shown) {
+    for (int s = 0; s < 2; ++s) {
+      plot::Series series;
+      series.name = std::string(kPredictorNames[k]) + ", " + names[s];
+      series.color = plot::PaletteColor(2 * k + s);
+      series.marker = s == 0 ? plot::Marker::kCircle : plot::Marker::kSquare;
+      std::vector<std::pair<double, double>> points;
+      for (const auto& [label, run] : sweep.items()) {
+        if (run["strategy"] != strategies[s]) continue;
+        const double y = Metric(run, "test", kPredictors[k], "spatial_rmse_px");
+        if (std::isfinite(y)) points.push_back({run["rates"]["mean_hz"].get<double>(), y});
+      }
+      std::sort(points.begin(), points.end());
+      for (auto [x, y] : points) {
+        series.x.push_back(x);
+        series.y.push_back(y);
+      }
+      if (k > 0) series.line_width_px = 1;
+      if (!series.x.empty()) p.series.push_back(std::move(series));
+    }
+  }
+  if (!p.series.empty()) plot::WritePng(path, p);
+}
+
 // Table 1 as a plot: mean ± std rate per D, synthetic, recorded and the paper.
 void RatePlot(const json& results, const fs::path& path) {
   plot::LinePlot p;
@@ -293,6 +326,8 @@ void WriteReport(const BenchConfig& config, const json& results, const std::vect
             "temporal RMSE (ms)", "Fig. 4b: temporal RMSE vs w_in", results_dir / "fig4b_temporal.png");
   StrategyPlot(results, results_dir / "fig5a_strategies.png");
   OverlayPlot(tracks, recorded, results_dir / "sim_vs_recorded.png");
+  if (results.contains("recorded_fig5a"))
+    RecordedStrategyPlot(results["recorded_fig5a"], results_dir / "fig5a_recorded.png");
   const json& main_run = results["runs"][results["main_run"].get<std::string>()];
   const auto& test_throws = main_run["split"]["test"];
   const int first_test = test_throws.empty() ? 0 : test_throws[0].get<int>();
@@ -347,6 +382,24 @@ void WriteReport(const BenchConfig& config, const json& results, const std::vect
   md << "\nPaper: " << kPaperSpatialD2Px << " px at D = 2 px against " << kPaperFixed200HzPx
      << " px at 200 Hz (F = 5 ms).\n\n![fig5a](fig5a_strategies.png)\n\n"
      << "![fig5b](fig5b_rate_over_time.png)\n\n";
+  if (results.contains("recorded_fig5a") && !results["recorded_fig5a"].empty()) {
+    md << "### The same comparison on the recorded trajectories\n\n"
+       << "Trained and tested on the 70 real trajectories (70/10/20 split of throws, with flips); "
+          "windows span the same times at each sampling's mean rate on them. Cells as above.\n\n"
+       << "| strategy | mean rate (Hz) | w_in | w_out | LSTM | constant velocity | ballistic + bounce |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    std::vector<const json*> rows;
+    for (const auto& [label, run] : results["recorded_fig5a"].items()) rows.push_back(&run);
+    std::sort(rows.begin(), rows.end(), [](const json* a, const json* b) {
+      return std::make_pair((*a)["strategy"].get<std::string>() != "spatial", (*a)["parameter"].get<double>()) <
+             std::make_pair((*b)["strategy"].get<std::string>() != "spatial", (*b)["parameter"].get<double>());
+    });
+    for (const json* run : rows) {
+      if (run->contains("skipped")) continue;
+      row(*run);
+    }
+    md << "\n![fig5a recorded](fig5a_recorded.png)\n\n";
+  }
 
   for (const char* fig : {"fig4a", "fig4b"}) {
     if (results["figures"][fig].empty()) continue;
@@ -389,7 +442,8 @@ void WriteReport(const BenchConfig& config, const json& results, const std::vect
        << Fmt(Metric(gap, "trained_on_recorded", "ballistic", "spatial_rmse_px")) << " | "
        << Fmt(Metric(gap, "trained_on_recorded", "ballistic", "temporal_rmse_ms")) << " |\n\n";
   }
-  md << "## Stage timings (s)\n\n| stage | seconds |\n|---|---|\n";
+  md << "## Stage timings (s)\n\nWhat computing each stage took (also when this run reused it); "
+        "`total` is this run's wall time.\n\n| stage | seconds |\n|---|---|\n";
   for (const auto& [stage, seconds] : results["timings_s"].items())
     md << "| " << stage << " | " << Fmt(seconds.get<double>(), 1) << " |\n";
   WriteFileAtomic(results_dir / "report.md", md.str());

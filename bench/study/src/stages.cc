@@ -36,6 +36,7 @@ constexpr int kTrackStageVersion = 1;
 constexpr int kTrainStageVersion = 1;
 constexpr int kRecordedStageVersion = 2;  // 2: + the synthetic + recorded model
 constexpr int kBaselineStageVersion = 1;
+constexpr int kRecordedSweepStageVersion = 1;
 
 std::string TrajectoryName(int64_t i, const char* extension) {
   char buf[64];
@@ -43,12 +44,36 @@ std::string TrajectoryName(int64_t i, const char* extension) {
   return buf;
 }
 
+// What computing a stage took, as its summary recorded it (summaries from before
+// "stage_seconds" carry their training or emulation time); -1 when unknown.
+double ComputeSeconds(const json& summary) {
+  if (summary.contains("stage_seconds")) return summary["stage_seconds"].get<double>();
+  double s = -1;
+  for (const char* t : {"training", "training_mixed"})
+    if (summary.contains(t)) s = std::max(0.0, s) + summary[t]["seconds"].get<double>();
+  if (s < 0 && summary.contains("emulate_seconds")) s = summary["emulate_seconds"].get<double>();
+  if (s < 0 && summary.contains("seconds") && summary["seconds"].is_number())
+    s = summary["seconds"].get<double>();
+  return s;
+}
+
 StageOutput RunCached(const StageContext& context, StageKey key,
                       const std::function<json(const fs::path&)>& run) {
   StageOutput out;
   const auto start = std::chrono::steady_clock::now();
-  out.summary = context.cache->Run(key, run, &out.reused);
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  out.summary = context.cache->Run(
+      key,
+      [&](const fs::path& dir) {
+        json summary = run(dir);
+        summary["stage_seconds"] = elapsed();
+        return summary;
+      },
+      &out.reused);
+  out.seconds = elapsed();
+  out.compute_seconds = out.reused ? ComputeSeconds(out.summary) : out.seconds;
   out.dir = context.cache->Dir(key);
   out.key = std::move(key);
   if (!context.quiet) {
@@ -670,6 +695,53 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
     summary["trained_on_recorded"] = EvaluateAll(&real, dataset.test, {false, 0.8});
     summary["trained_on_synthetic_plus_recorded"] = EvaluateAll(&mixed, dataset.test, {false, 0.8});
     summary["trained_on_synthetic"] = EvaluateAll(&synthetic, dataset.test, {false, 0.8});
+    return summary;
+  });
+}
+
+StageOutput RecordedSweepStage(const StageContext& context, const std::vector<Track>& recorded,
+                               const std::string& recorded_hash, const RunSpec& run) {
+  const BenchConfig& c = *context.config;
+  const SplitOptions split = RecordedSplit(c.training.seed);
+  StageKey key = MakeStageKey("recorded_sweep", {{"recorded", recorded_hash},
+                                                 {"strategy", run.strategy},
+                                                 {"parameter", run.parameter},
+                                                 {"w_in", run.w_in},
+                                                 {"w_out", run.w_out},
+                                                 {"train_fraction", split.train_fraction},
+                                                 {"validation_fraction", split.validation_fraction},
+                                                 {"flips", c.dataset.flips},
+                                                 {"training", TrainingKey(c.training)},
+                                                 {"restitution", c.baselines.restitution},
+                                                 {"version", kRecordedSweepStageVersion}});
+  const TrainOptions train_options = ToTrainOptions(context, key);
+  return RunCached(context, std::move(key), [&](const fs::path& dir) {
+    const std::vector<Track> sampled = SampleAll(recorded, ToSampler(run));
+    DatasetOptions d = RunDataset(c, run);
+    d.split = split;
+    const Dataset dataset = BuildDataset(sampled, d);
+    json summary = {{"label", run.Label()},
+                    {"strategy", run.strategy},
+                    {"parameter", run.parameter},
+                    {"w_in", run.w_in},
+                    {"w_out", run.w_out},
+                    {"rates", RatesToJson(ComputeRateStats(sampled))},
+                    {"windows", {{"train", dataset.train.size()},
+                                 {"validation", dataset.validation.size()},
+                                 {"test", dataset.test.size()}}}};
+    if (dataset.train.size() == 0 || dataset.test.size() == 0) {
+      summary["skipped"] = "too few recorded windows for w_in + w_out + 1 = " +
+                           std::to_string(run.w_in + run.w_out + 1) + " samples";
+      return summary;
+    }
+    Seq2SeqModel model = NewModel(c.training, run.w_in, run.w_out);
+    summary["training"] = TrainingToJson(Train(dataset.train, dataset.validation, train_options, &model));
+    SaveModel(model, dir / "model");
+    fs::remove_all(train_options.checkpoint_dir);
+    summary["test"] = EvaluateAll(&model, dataset.test, {false, 0.8});
+    json fitted;
+    const BallisticOptions ballistic = FitBallistic(dataset.train, c.baselines.restitution, &fitted);
+    if (c.baselines.enabled) summary["test"].update(EvaluateBaselines(dataset.test, ballistic));
     return summary;
   });
 }

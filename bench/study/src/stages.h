@@ -29,7 +29,10 @@ struct StageOutput {
   std::filesystem::path dir;
   nlohmann::json summary;
   bool reused = false;
+  // Wall time of this call, and what computing the stage took (the same when it ran now; from
+  // its summary when reused, -1 if unknown).
   double seconds = 0;
+  double compute_seconds = 0;
 };
 
 // The keys of the simulate and track stages (computable before running anything).
@@ -88,6 +91,12 @@ struct RunSlot {
 RunSpec MainRun(const BenchConfig& config);
 std::vector<RunSlot> StudySlots(const BenchConfig& config);
 RunSpec ResolveSlot(const BenchConfig& config, const RunSlot& slot, const std::vector<Track>& tracks);
+
+// Fig. 5a on real data: an LSTM trained and tested on the recorded trajectories (the split of
+// RecordedStage) with the sampling of `run`, whose windows span the same times at the recorded
+// mean rate.
+StageOutput RecordedSweepStage(const StageContext& context, const std::vector<Track>& recorded,
+                               const std::string& recorded_hash, const RunSpec& run);
 
 // `config` with its dataset and training thread counts set to `threads` (unchanged when 0).
 BenchConfig WithThreads(BenchConfig config, int threads);

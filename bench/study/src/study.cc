@@ -38,10 +38,10 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
 
   // 1-2. simulate, then emulate + track (or the projected ground truth).
   const StageOutput simulated = SimulateStage(context);
-  timings["simulate"] = simulated.seconds;
+  timings["simulate"] = simulated.compute_seconds;
   results["simulate"] = simulated.summary;
   const StageOutput tracked = TrackStage(context, simulated);
-  timings["track"] = tracked.seconds;
+  timings["track"] = tracked.compute_seconds;
   results["track"] = tracked.summary;
   const std::vector<Track> tracks = LoadTracks(tracked, config.dataset.throws);
 
@@ -82,7 +82,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
     const std::string label = spec.Label();
     if (!done.count(label)) {
       done[label] = TrainStage(context, tracked, tracks, recorded, recorded_hash, spec);
-      timings["train/" + label] = done[label].seconds;
+      timings["train/" + label] = done[label].compute_seconds;
       run_results[label] = done[label].summary;
       if (config.baselines.enabled) {
         baselines[label] = BaselineStage(context, tracked, tracks, recorded, recorded_hash, spec);
@@ -106,7 +106,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   if (!recorded.empty()) {
     const StageOutput gap = RecordedStage(context, done.at(main_run.Label()), tracks, recorded,
                                           recorded_hash, main_run);
-    timings["recorded"] = gap.seconds;
+    timings["recorded"] = gap.compute_seconds;
     results["sim_to_real"] = gap.summary;
     if (baselines.count(main_run.Label())) {
       const json& b = baselines.at(main_run.Label()).summary;
@@ -114,8 +114,21 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
         results["sim_to_real"]["trained_on_recorded"][predictor] = errors;
       results["sim_to_real"]["baselines_fitted"] = b["fitted_recorded"];
     }
+    // Fig. 5a again, trained and tested on the recorded trajectories.
+    json sweep = json::object();
+    for (const RunSlot& slot : StudySlots(config)) {
+      if (slot.figure != "fig5a") continue;
+      const RunSpec spec = ResolveSlot(config, slot, recorded);
+      const StageOutput r = RecordedSweepStage(context, recorded, recorded_hash, spec);
+      timings["recorded_sweep/" + spec.Label()] = r.compute_seconds;
+      sweep[spec.Label()] = r.summary;
+    }
+    results["recorded_fig5a"] = sweep;
   }
 
+  double compute = 0;
+  for (const auto& [stage, seconds] : timings.items()) compute += std::max(0.0, seconds.get<double>());
+  timings["all_stages_computed"] = compute;
   timings["total"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - study_start).count();
   results["timings_s"] = timings;
