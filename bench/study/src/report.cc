@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <sstream>
 #include <tuple>
 
@@ -74,59 +75,28 @@ void SweepPlot(const json& results, const std::string& figure, const char* x_fie
   if (!p.series.empty()) plot::WritePng(path, p);
 }
 
-// Fig. 5a: spatial RMSE against the mean sampling rate, fixed-rate F against spatial D.
-void StrategyPlot(const json& results, const fs::path& path) {
+// Spatial RMSE against the mean sampling rate, fixed-rate F against spatial D, one pair of series
+// per predictor in `predictors` (indices into kPredictors), over `runs`.
+void StrategyPlot(const std::vector<const json*>& runs, std::initializer_list<size_t> predictors,
+                  const std::string& title, const std::string& x_label,
+                  const std::string& y_label, const fs::path& path) {
   plot::LinePlot p;
-  p.title = "Spatial RMSE vs mean sampling rate (same time windows)";
-  p.x_axis.label = "mean sampling rate (Hz)";
-  p.y_axis.label = "spatial RMSE (px)";
+  p.title = title;
+  p.x_axis.label = x_label;
+  p.y_axis.label = y_label;
   const char* strategies[] = {"spatial", "fixed"};
   const char* names[] = {"spatial (D px)", "fixed-rate (F ms)"};
-  for (size_t k = 0; k < 3; ++k) {
+  for (size_t k : predictors) {
     for (int s = 0; s < 2; ++s) {
       plot::Series series;
       series.name = std::string(kPredictorNames[k]) + ", " + names[s];
       series.color = plot::PaletteColor(2 * k + s);
       series.marker = s == 0 ? plot::Marker::kCircle : plot::Marker::kSquare;
       std::vector<std::pair<double, double>> points;
-      for (const auto& label : results["figures"]["fig5a"]) {
-        const json& run = results["runs"][label.get<std::string>()];
-        if (run["strategy"] != strategies[s]) continue;
-        const double y = Metric(run, "test", kPredictors[k], "spatial_rmse_px");
-        if (std::isfinite(y)) points.push_back({run["rates"]["mean_hz"].get<double>(), y});
-      }
-      std::sort(points.begin(), points.end());
-      for (auto [x, y] : points) {
-        series.x.push_back(x);
-        series.y.push_back(y);
-      }
-      if (k > 0) series.line_width_px = 1;
-      if (!series.x.empty()) p.series.push_back(std::move(series));
-    }
-  }
-  if (!p.series.empty()) plot::WritePng(path, p);
-}
-
-// Fig. 5a on the recorded trajectories (trained and tested on them): LSTM and ballistic.
-void RecordedStrategyPlot(const json& sweep, const fs::path& path) {
-  plot::LinePlot p;
-  p.title = "Recorded trajectories: spatial RMSE vs mean sampling rate (same time windows)";
-  p.x_axis.label = "mean sampling rate on the recorded trajectories (Hz)";
-  p.y_axis.label = "spatial RMSE (px), recorded test split";
-  const char* strategies[] = {"spatial", "fixed"};
-  const char* names[] = {"spatial (D px)", "fixed-rate (F ms)"};
-  const size_t shown[] = {0, 2};  // LSTM, ballistic
-  for (size_t k : shown) {
-    for (int s = 0; s < 2; ++s) {
-      plot::Series series;
-      series.name = std::string(kPredictorNames[k]) + ", " + names[s];
-      series.color = plot::PaletteColor(2 * k + s);
-      series.marker = s == 0 ? plot::Marker::kCircle : plot::Marker::kSquare;
-      std::vector<std::pair<double, double>> points;
-      for (const auto& [label, run] : sweep.items()) {
-        if (run["strategy"] != strategies[s]) continue;
-        const double y = Metric(run, "test", kPredictors[k], "spatial_rmse_px");
-        if (std::isfinite(y)) points.push_back({run["rates"]["mean_hz"].get<double>(), y});
+      for (const json* run : runs) {
+        if ((*run)["strategy"] != strategies[s]) continue;
+        const double y = Metric(*run, "test", kPredictors[k], "spatial_rmse_px");
+        if (std::isfinite(y)) points.push_back({(*run)["rates"]["mean_hz"].get<double>(), y});
       }
       std::sort(points.begin(), points.end());
       for (auto [x, y] : points) {
@@ -324,10 +294,20 @@ void WriteReport(const BenchConfig& config, const json& results, const std::vect
             results_dir / "fig4b_spatial.png");
   SweepPlot(results, "fig4b", "w_in", "w_in (input samples)", "temporal_rmse_ms",
             "temporal RMSE (ms)", "Fig. 4b: temporal RMSE vs w_in", results_dir / "fig4b_temporal.png");
-  StrategyPlot(results, results_dir / "fig5a_strategies.png");
+  std::vector<const json*> fig5a;
+  for (const auto& label : results["figures"]["fig5a"])
+    fig5a.push_back(&results["runs"][label.get<std::string>()]);
+  StrategyPlot(fig5a, {0, 1, 2}, "Spatial RMSE vs mean sampling rate (same time windows)",
+               "mean sampling rate (Hz)", "spatial RMSE (px)", results_dir / "fig5a_strategies.png");
   OverlayPlot(tracks, recorded, results_dir / "sim_vs_recorded.png");
-  if (results.contains("recorded_fig5a"))
-    RecordedStrategyPlot(results["recorded_fig5a"], results_dir / "fig5a_recorded.png");
+  if (results.contains("recorded_fig5a")) {
+    std::vector<const json*> recorded_runs;
+    for (const auto& [label, run] : results["recorded_fig5a"].items()) recorded_runs.push_back(&run);
+    StrategyPlot(recorded_runs, {0, 2},
+                 "Recorded trajectories: spatial RMSE vs mean sampling rate (same time windows)",
+                 "mean sampling rate on the recorded trajectories (Hz)",
+                 "spatial RMSE (px), recorded test split", results_dir / "fig5a_recorded.png");
+  }
   const json& main_run = results["runs"][results["main_run"].get<std::string>()];
   const auto& test_throws = main_run["split"]["test"];
   const int first_test = test_throws.empty() ? 0 : test_throws[0].get<int>();
