@@ -520,6 +520,19 @@ json RunWindowsKey(const BenchConfig& c, const std::string& tracked_hash, const 
           {"recorded", recorded_hash}};
 }
 
+// What a run trained on: its sampling, rates and window counts.
+json RunSummary(const RunSpec& run, const std::vector<Track>& sampled, const Dataset& dataset) {
+  return {{"label", run.Label()},
+          {"strategy", run.strategy},
+          {"parameter", run.parameter},
+          {"w_in", run.w_in},
+          {"w_out", run.w_out},
+          {"rates", RatesToJson(ComputeRateStats(sampled))},
+          {"windows", {{"train", dataset.train.size()},
+                       {"validation", dataset.validation.size()},
+                       {"test", dataset.test.size()}}}};
+}
+
 DatasetOptions RunDataset(const BenchConfig& c, const RunSpec& run) {
   DatasetOptions d;
   d.windows.w_in = run.w_in;
@@ -568,19 +581,11 @@ StageOutput TrainStage(const StageContext& context, const StageOutput& tracked,
     // The stage is about to be marked complete: its checkpoint is no longer needed.
     fs::remove_all(train_options.checkpoint_dir);
 
-    json summary = {{"label", run.Label()},
-                    {"strategy", run.strategy},
-                    {"parameter", run.parameter},
-                    {"w_in", run.w_in},
-                    {"w_out", run.w_out},
-                    {"rates", RatesToJson(ComputeRateStats(sampled))},
-                    {"windows", {{"train", dataset.train.size()},
-                                 {"validation", dataset.validation.size()},
-                                 {"test", dataset.test.size()}}},
-                    {"split", {{"train", dataset.split.train},
-                               {"validation", dataset.split.validation},
-                               {"test", dataset.split.test}}},
-                    {"training", TrainingToJson(trained)}};
+    json summary = RunSummary(run, sampled, dataset);
+    summary["split"] = {{"train", dataset.split.train},
+                        {"validation", dataset.split.validation},
+                        {"test", dataset.split.test}};
+    summary["training"] = TrainingToJson(trained);
     // The baselines are their own stage (BaselineStage), evaluated on the same windows.
     summary["test"] = EvaluateAll(&model, dataset.test, {false, 0.8});
     if (!recorded.empty()) {
@@ -720,15 +725,7 @@ StageOutput RecordedSweepStage(const StageContext& context, const std::vector<Tr
     DatasetOptions d = RunDataset(c, run);
     d.split = split;
     const Dataset dataset = BuildDataset(sampled, d);
-    json summary = {{"label", run.Label()},
-                    {"strategy", run.strategy},
-                    {"parameter", run.parameter},
-                    {"w_in", run.w_in},
-                    {"w_out", run.w_out},
-                    {"rates", RatesToJson(ComputeRateStats(sampled))},
-                    {"windows", {{"train", dataset.train.size()},
-                                 {"validation", dataset.validation.size()},
-                                 {"test", dataset.test.size()}}}};
+    json summary = RunSummary(run, sampled, dataset);
     if (dataset.train.size() == 0 || dataset.test.size() == 0) {
       summary["skipped"] = "too few recorded windows for w_in + w_out + 1 = " +
                            std::to_string(run.w_in + run.w_out + 1) + " samples";
