@@ -196,21 +196,21 @@ json RunPlanLocally(const BenchConfig& config, const StudyOptions& options, int 
   task_options.quiet = true;
   for (const PlanJob& job : plan.jobs) {
     if (job.name == "aggregate") break;
-    std::vector<int> todo;
+    std::vector<int> remaining;
     for (int t = 0; t < static_cast<int>(job.tasks.size()); ++t)
-      if (!PlanTaskComplete(config, options, job.name, t)) todo.push_back(t);
-    Progress progress("plan " + job.name, static_cast<int64_t>(todo.size()), "tasks", options.quiet);
+      if (!PlanTaskComplete(config, options, job.name, t)) remaining.push_back(t);
+    Progress progress("plan " + job.name, static_cast<int64_t>(remaining.size()), "tasks", options.quiet);
     std::atomic<size_t> next{0};
     std::mutex mutex;
     std::exception_ptr error;
     auto worker = [&] {
-      for (size_t i; (i = next.fetch_add(1)) < todo.size();) {
+      for (size_t i; (i = next.fetch_add(1)) < remaining.size();) {
         {
           std::lock_guard lock(mutex);
           if (error) return;
         }
         try {
-          RunPlanTask(config, task_options, job.name, todo[i]);
+          RunPlanTask(config, task_options, job.name, remaining[i]);
         } catch (...) {
           std::lock_guard lock(mutex);
           if (!error) error = std::current_exception();
@@ -221,7 +221,7 @@ json RunPlanLocally(const BenchConfig& config, const StudyOptions& options, int 
       }
     };
     std::vector<std::thread> threads;
-    const int n = std::min<int>(parallel, static_cast<int>(todo.size()));
+    const int n = std::min<int>(parallel, static_cast<int>(remaining.size()));
     for (int k = 0; k < n; ++k) threads.emplace_back(worker);
     for (auto& t : threads) t.join();
     if (error) std::rethrow_exception(error);
