@@ -84,6 +84,8 @@ void StrategyPlot(const std::vector<const json*>& runs, std::initializer_list<si
   p.title = title;
   p.x_axis.label = x_label;
   p.y_axis.label = y_label;
+  // Log scale: the baselines are 3-30x the LSTM, which would flatten its two curves.
+  p.y_axis.log = true;
   const char* strategies[] = {"spatial", "fixed"};
   const char* names[] = {"spatial (D px)", "fixed-rate (F ms)"};
   for (size_t k : predictors) {
@@ -298,15 +300,15 @@ void WriteReport(const BenchConfig& config, const json& results, const std::vect
   for (const auto& label : results["figures"]["fig5a"])
     fig5a.push_back(&results["runs"][label.get<std::string>()]);
   StrategyPlot(fig5a, {0, 1, 2}, "Spatial RMSE vs mean sampling rate (same time windows)",
-               "mean sampling rate (Hz)", "spatial RMSE (px)", results_dir / "fig5a_strategies.png");
+               "mean sampling rate (Hz)", "spatial RMSE (px, log)", results_dir / "fig5a_strategies.png");
   OverlayPlot(tracks, recorded, results_dir / "sim_vs_recorded.png");
   if (results.contains("recorded_fig5a")) {
     std::vector<const json*> recorded_runs;
     for (const auto& [label, run] : results["recorded_fig5a"].items()) recorded_runs.push_back(&run);
     StrategyPlot(recorded_runs, {0, 2},
-                 "Recorded trajectories: spatial RMSE vs mean sampling rate (same time windows)",
+                 "Recorded: spatial RMSE vs mean sampling rate (same time windows)",
                  "mean sampling rate on the recorded trajectories (Hz)",
-                 "spatial RMSE (px), recorded test split", results_dir / "fig5a_recorded.png");
+                 "spatial RMSE (px, log), recorded test split", results_dir / "fig5a_recorded.png");
   }
   const json& main_run = results["runs"][results["main_run"].get<std::string>()];
   const auto& test_throws = main_run["split"]["test"];
