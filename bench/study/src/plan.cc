@@ -1,6 +1,7 @@
 #include "evtraj/study/plan.h"
 
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <mutex>
@@ -74,6 +75,22 @@ TrainInputs LoadTrainInputs(Context& c) {
     in.recorded_hash = HashRecordedDir(c.config.recorded.path);
   }
   return in;
+}
+
+// Throws emulated so far in data shard `shard` (each throw's .json is written last).
+int64_t ShardThrowsEmulated(const BenchConfig& config, const StudyOptions& options, int shard,
+                            int shards) {
+  const BenchConfig c = WithThreads(config, options.threads);
+  const fs::path events = options.cache_dir / "shards" /
+                          ("track-" + TrackKey(c, SimulateKey(c)).hash) /
+                          (std::to_string(shard) + "-of-" + std::to_string(shards)) / "events";
+  int64_t done = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it(events, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    done += name.rfind("trajectory_", 0) == 0 && it->path().extension() == ".json" ? 1 : 0;
+  }
+  return done;
 }
 
 void CheckTask(const StudyPlan& plan, const std::string& job, int task) {
@@ -223,7 +240,33 @@ json RunPlanLocally(const BenchConfig& config, const StudyOptions& options, int 
     std::vector<std::thread> threads;
     const int n = std::min<int>(parallel, static_cast<int>(remaining.size()));
     for (int k = 0; k < n; ++k) threads.emplace_back(worker);
+    // The data tasks run quietly side by side: count the throws they have emulated instead.
+    std::atomic<bool> joined{false};
+    std::thread monitor;
+    if (job.name == "data" && config.emulation.enabled && !options.quiet && !remaining.empty()) {
+      monitor = std::thread([&] {
+        auto count = [&] {
+          int64_t done = 0;
+          for (int t : remaining) done += ShardThrowsEmulated(config, options, t, plan.shards);
+          return done;
+        };
+        const int64_t before = count();
+        int64_t total = 0;
+        for (int t : remaining) total += (config.dataset.throws - t + plan.shards - 1) / plan.shards;
+        Progress throws("plan data: emulate", total - before, "throws", false);
+        int64_t seen = before;
+        while (!joined) {
+          for (int i = 0; i < 20 && !joined; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          const int64_t now = count();
+          throws.Advance(now - seen);
+          seen = now;
+        }
+        throws.Finish();
+      });
+    }
     for (auto& t : threads) t.join();
+    joined = true;
+    if (monitor.joinable()) monitor.join();
     if (error) std::rethrow_exception(error);
     progress.Finish();
   }
@@ -264,22 +307,13 @@ std::string FormatPlanStatus(const BenchConfig& config, const StudyOptions& opti
       for (int t : pending) out << " " << t;
     }
     out << "\n";
-    // A data shard in progress: how many of its throws are emulated (their .json is written last).
+    // A data shard in progress: how many of its throws are emulated.
     if (job.name == "data" && config.emulation.enabled) {
-      const BenchConfig c = WithThreads(config, options.threads);
-      const fs::path shards =
-          options.cache_dir / "shards" / ("track-" + TrackKey(c, SimulateKey(c)).hash);
       for (int t : pending) {
-        const fs::path events =
-            shards / (std::to_string(t) + "-of-" + std::to_string(plan.shards)) / "events";
-        if (!fs::is_directory(events)) continue;
-        int64_t done = 0;
-        for (const auto& e : fs::directory_iterator(events)) {
-          const std::string name = e.path().filename().string();
-          done += name.rfind("trajectory_", 0) == 0 && e.path().extension() == ".json" ? 1 : 0;
-        }
         const int64_t total = (config.dataset.throws - t + plan.shards - 1) / plan.shards;
-        out << "             shard " << t << ": " << done << "/" << total << " throws emulated\n";
+        out << "             shard " << t << ": "
+            << ShardThrowsEmulated(config, options, t, plan.shards) << "/" << total
+            << " throws emulated\n";
       }
     }
   }
