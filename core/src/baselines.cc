@@ -352,6 +352,10 @@ std::vector<double> PredictBallistic(const WindowSet& windows, const BallisticOp
       } else if (b - before >= options.min_fit_samples) {
         begin = before;
         end = b;
+      } else if (std::isfinite(options.gravity_px_per_ms2)) {
+        // too few on both sides, but with gravity known a line is left to fit: the bounce sample
+        // and those after it give the rebound, where a fit across the bounce would not
+        begin = b;
       }
     }
     std::vector<double> t(w.t_ms.begin() + begin, w.t_ms.begin() + end), xs, ys;
@@ -411,7 +415,8 @@ double EstimateGravityPxPerMs2(const WindowSet& windows, double bounce_prominenc
   std::vector<double> curvatures;
   for (size_t i = 0; i < windows.size(); ++i) {
     const InputWindow w = ReadInput(windows.input(i), windows.w_in);
-    if (windows.w_in < 4 || w.t_ms.back() - w.t_ms.front() < 40) continue;
+    // 3 samples fit a parabola exactly; the median over many windows tames their noise
+    if (windows.w_in < 3 || w.t_ms.back() - w.t_ms.front() < 40) continue;
     if (!FindBounces(w, bounce_prominence_px).empty()) continue;
     std::vector<double> ys;
     for (const Point2& p : w.p) ys.push_back(p.y);

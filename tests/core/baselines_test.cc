@@ -247,6 +247,14 @@ TEST(Ballistic, KnownGravityRescuesSparseWindows) {
   const double e_free = ComputeErrors(set, PredictBallistic(set, free)).spatial_rmse_px;
   const double e_known = ComputeErrors(set, PredictBallistic(set, known)).spatial_rmse_px;
   EXPECT_LT(e_known, 0.5 * e_free) << e_known << " vs " << e_free;
+  // 3 inputs of 30 ms, the middle one on the bounce: too few for a fit on either side, so the
+  // bounce sample and the one after it (with the known gravity) give the rebound exactly
+  const double t_bounce = std::sqrt(100 / kAccel);
+  std::vector<Sample> s3;
+  for (int k = 0; k < 25; ++k) s3.push_back(BouncingAt(t_bounce - 7 * 30 + k * 30));
+  const WindowSet three = WindowsAfter(WindowsOf(s3, 3, 7), 7, 1, 1);
+  ASSERT_EQ(three.size(), 1u);
+  EXPECT_LT(ComputeErrors(three, PredictBallistic(three, known)).spatial_rmse_px, 1e-6);
   known.gravity_px_per_ms2 = INFINITY;
   EXPECT_THROW(PredictBallistic(set, known), Error);
 }

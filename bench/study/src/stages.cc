@@ -35,8 +35,8 @@ constexpr int kSimulateStageVersion = 1;
 constexpr int kTrackStageVersion = 1;
 constexpr int kTrainStageVersion = 1;
 constexpr int kRecordedStageVersion = 2;  // 2: + the synthetic + recorded model
-constexpr int kBaselineStageVersion = 1;
-constexpr int kRecordedSweepStageVersion = 1;
+constexpr int kBaselineStageVersion = 3;  // 3: rebound from the bounce sample; gravity from 3-sample windows
+constexpr int kRecordedSweepStageVersion = 3;  // 3: its baselines as kBaselineStageVersion 3
 
 std::string TrajectoryName(int64_t i, const char* extension) {
   char buf[64];

@@ -60,7 +60,8 @@ struct BallisticOptions {
   int min_fit_samples = 4;
   // Curvature of y(t) in the image (px/ms², y down: > 0), i.e. gravity as the camera sees it.
   // NaN (default): fitted per window. Known (EstimateGravityPxPerMs2() on training windows), it
-  // replaces the fitted one: short or sparse windows then extrapolate with the right gravity.
+  // replaces the fitted one: short or sparse windows then extrapolate with the right gravity, and
+  // a bounce with too few samples on both sides is fitted from the bounce sample on.
   double gravity_px_per_ms2 = std::numeric_limits<double>::quiet_NaN();
   ArrivalRule arrival = ArrivalRule::kMoreRegular;
 
