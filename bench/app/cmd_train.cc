@@ -55,6 +55,7 @@ void RunTrain(TrainCommandOptions o) {
   if (!o.init_dir.empty()) {
     // fine-tuning: the initial model's weights (its shape must be the one asked for)
     model = LoadModel(o.init_dir);
+    o.train.fine_tune = true;
     EVTRAJ_CHECK(model.shape.w_in == o.shape.w_in && model.shape.w_out == o.shape.w_out &&
                      model.shape.hidden_size == o.shape.hidden_size &&
                      model.shape.decoder == o.shape.decoder,
@@ -107,7 +108,8 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("--out", o->out_dir, "Model folder to write (required)")->required();
   cmd->add_option("--init", o->init_dir,
                   "Model folder to start from, e.g. one trained on synthetic throws, to fine-tune "
-                  "on --in (empty = fresh weights)");
+                  "on --in with its own normalisation; its weights compete as epoch 0 on "
+                  "validation (empty = fresh weights; use a smaller --lr, e.g. 0.001)");
   cmd->add_option("--epochs", o->train.epochs, "Training epochs");
   cmd->add_option("--batch", o->train.batch_windows, "Windows per Adam step");
   cmd->add_option("--lr", o->train.adam.learning_rate, "Adam learning rate");

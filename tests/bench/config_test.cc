@@ -50,6 +50,8 @@ TEST(BenchConfig, DefaultsFillMissingSections) {
   EXPECT_TRUE(c.split.fractions);
   EXPECT_DOUBLE_EQ(c.split.train_fraction(), 0.94);
   EXPECT_EQ(c.training.decoder, "repeat");
+  EXPECT_DOUBLE_EQ(c.recorded.finetune_learning_rate, 0.001);
+  EXPECT_EQ(c.recorded.finetune_epochs, 0);
   const BenchConfig fractions = ParseBenchConfig(
       R"({"name": "x", "scene": "s.json",
           "split": {"train": 0.8, "validation": 0.1, "test": 0.1}})",
@@ -111,6 +113,10 @@ TEST(BenchConfig, ErrorsNameFilePathAndExpectation) {
   ExpectError(head + R"("recorded": {"enabled": true, "path": "/no/such/dir"}})",
               {"/recorded/path", "/no/such/dir"});
   ExpectError(head + R"("recorded": {"enabled": "yes"}})", {"/recorded/enabled", "\"auto\""});
+  ExpectError(head + R"("recorded": {"finetune": {"learning_rate": 0}}})",
+              {"/recorded/finetune/learning_rate", "(0, 1]"});
+  ExpectError(head + R"("recorded": {"finetune": {"lr": 0.1}}})",
+              {"/recorded/finetune/lr", "unknown key"});
 }
 
 }  // namespace

@@ -167,6 +167,59 @@ TEST(LstmTrain, KeepsTheBestEpoch) {
   EXPECT_EQ(model.training.best_epoch, s.best_epoch);
 }
 
+// Fine-tuning starts from the model's weights in the model's own units, and never ends worse on
+// validation than it started.
+TEST(LstmTrain, FineTuneKeepsTheModelsNormalisationAndItsWeightsWhenBest) {
+  const Data d = MakeData(6, 8, 24);
+  TrainOptions options;
+  options.epochs = 8;
+  options.quiet = true;
+  Seq2SeqModel pretrained = SmallModel(6, 8, 8);
+  ASSERT_TRUE(Train(d.train, d.val, options, &pretrained).ok);
+
+  // new data, shifted 40 px: its own statistics differ from the pretraining's
+  auto tracks = testing::BouncingParabolas(24, 80, 7);
+  for (auto& track : tracks)
+    for (auto& s : track) s.u_px += 40;
+  const std::vector<Track> train(tracks.begin(), tracks.end() - 4), val(tracks.end() - 4, tracks.end());
+  WindowSet new_train = testing::Windows(train, 6, 8), new_val = testing::Windows(val, 6, 8);
+  new_train.normalization = ComputeNormalization(new_train);
+  new_val.normalization = new_train.normalization;
+  ASSERT_NE(new_train.normalization.input_mean[0], pretrained.normalization.input_mean[0]);
+
+  WindowSet val_in_model_units = new_val;
+  Normalize(val_in_model_units, pretrained.normalization);
+  const double initial_loss = ValidationLoss(pretrained, val_in_model_units);
+
+  options.fine_tune = true;
+  options.epochs = 3;
+  options.adam.learning_rate = 0.001;
+  Seq2SeqModel tuned = pretrained;
+  const TrainSummary gentle = Train(new_train, new_val, options, &tuned);
+  ASSERT_TRUE(gentle.ok) << gentle.message;
+  EXPECT_EQ(tuned.normalization.input_mean, pretrained.normalization.input_mean);
+  EXPECT_EQ(tuned.normalization.target_std, pretrained.normalization.target_std);
+  EXPECT_LE(gentle.best_val_loss, initial_loss);
+  EXPECT_NEAR(ValidationLoss(tuned, val_in_model_units), gentle.best_val_loss,
+              1e-5 * gentle.best_val_loss);
+
+  // steps so large that every epoch is worse: the pretrained weights are kept as epoch 0
+  options.adam.learning_rate = 1.0;
+  Seq2SeqModel wrecked = pretrained;
+  const TrainSummary s = Train(new_train, new_val, options, &wrecked);
+  EXPECT_EQ(s.best_epoch, 0);
+  ASSERT_EQ(s.val_loss.size(), 3u);
+  for (double loss : s.val_loss) EXPECT_GT(loss, initial_loss);
+  EXPECT_EQ(wrecked.params, pretrained.params);
+
+  // sets normalised with another normalisation are refused, and so is a model without weights
+  WindowSet other = new_train;
+  Normalize(other, new_train.normalization);
+  EXPECT_THROW(Train(other, new_val, options, &wrecked), Error);
+  Seq2SeqModel empty = SmallModel(6, 8, 8);
+  EXPECT_THROW(Train(new_train, new_val, options, &empty), Error);
+}
+
 TEST(LstmTrain, RejectsBadInput) {
   const Data d = MakeData(6, 8, 24);
   TrainOptions options;

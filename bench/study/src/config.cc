@@ -320,6 +320,12 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.String("path", {}, &c.recorded.path_text);
     f.Int("folds", 2, 70, &c.recorded.folds);
     f.Number("validation_fraction", 0, 0.5, false, &c.recorded.validation_fraction);
+    {
+      Fields t = f.Object("finetune");
+      t.Number("learning_rate", 0, 1, true, &c.recorded.finetune_learning_rate);
+      t.Int("epochs", 0, 100000, &c.recorded.finetune_epochs);
+      t.Finish();
+    }
     c.recorded.path = Resolve(base_dir, c.recorded.path_text);
     const bool exists = fs::is_directory(c.recorded.path);
     if (c.recorded.mode == "on" && !exists) {
@@ -398,7 +404,10 @@ json BenchConfig::ToJson() const {
        {{"enabled", recorded.mode == "auto" ? json("auto") : json(recorded.mode == "on")},
         {"path", recorded.path_text},
         {"folds", recorded.folds},
-        {"validation_fraction", recorded.validation_fraction}}},
+        {"validation_fraction", recorded.validation_fraction},
+        {"finetune",
+         {{"learning_rate", recorded.finetune_learning_rate},
+          {"epochs", recorded.finetune_epochs}}}}},
       {"statistics",
        {{"resamples", statistics.resamples},
         {"level", statistics.level},

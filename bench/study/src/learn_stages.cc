@@ -130,6 +130,17 @@ Seq2SeqModel NewModel(const TrainingConfig& c, const RunSpec& run) {
 }
 
 // Everything a training's result depends on.
+// The fine-tuning of a pretrained model on the recorded throws (checkpoint and resume are set by
+// the stage).
+TrainOptions FineTuneOptions(const StageContext& context, uint64_t seed) {
+  const RecordedConfig& r = context.config->recorded;
+  TrainOptions t = ToTrainOptions(context, nullptr, seed);
+  t.adam.learning_rate = r.finetune_learning_rate;
+  if (r.finetune_epochs > 0) t.epochs = r.finetune_epochs;
+  t.fine_tune = true;
+  return t;
+}
+
 json TrainingOptionsJson(const StageContext& context, const RunSpec& run, uint64_t seed) {
   return {{"train", ToTrainOptions(context, nullptr, seed)},
           {"model", ModelShape(context.config->training, run)},
@@ -232,6 +243,8 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
   options["training"] = TrainingOptionsJson(context, run, seed);
   options["baselines"] = BaselineOptionsJson(c);
   options["fold"] = fold;
+  const TrainOptions tune_base = FineTuneOptions(context, seed);
+  options["finetune"] = tune_base;
   StageKey key =
       KeyOf("recorded", {{"synthetic_run", synthetic_run.key.hash}, {"recorded", recorded_hash}},
             std::move(options), kLearnCode);
@@ -260,14 +273,17 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
     const TrainSummary mixed_trained =
         TrainAndSave(mixed_options, mixed_train, mixed_validation, dir / "model_mixed", &mixed);
 
-    // Pretrain -> fine-tune: the synthetic model's weights trained further on the recorded
-    // training throws (same epochs and learning rate).
+    // Pretrain -> fine-tune: the synthetic model's weights (and normalisation) trained further
+    // on the recorded training throws at recorded.finetune's smaller learning rate; the epoch
+    // kept, possibly the pretrained weights themselves, is chosen on the validation throws.
     const Seq2SeqModel synthetic = LoadModel(synthetic_run.dir / "model");
-    TrainOptions tune_options = train_options;
+    TrainOptions tune_options = tune_base;
+    tune_options.checkpoint_dir = train_options.checkpoint_dir;
     tune_options.checkpoint_dir += "-finetune";
+    tune_options.resume = train_options.resume;
     Seq2SeqModel tuned = synthetic;
-    const TrainSummary tuned_trained = TrainAndSave(tune_options, dataset.train, dataset.validation,
-                                                    dir / "model_finetuned", &tuned);
+    const TrainSummary tuned_trained =
+        TrainAndSave(tune_options, dataset.train, dataset.validation, dir / "model_finetuned", &tuned);
 
     json fitted;
     const BallisticOptions ballistic =

@@ -125,8 +125,17 @@ TrainSummary Train(const WindowSet& train, const WindowSet& validation, const Tr
   CheckWindows(train, shape, "training");
   EVTRAJ_CHECK(train.size() > 0, "train: no training windows");
   if (validation.size() > 0) CheckWindows(validation, shape, "validation");
-  const Normalization norm = train.normalization;
-  EVTRAJ_CHECK(validation.size() == 0 || SameNormalization(validation.normalization, norm),
+  if (options.fine_tune) {
+    EVTRAJ_CHECK(!model->params.empty(), "train: fine-tuning needs a model with weights");
+    for (const WindowSet* set : {&train, &validation}) {
+      EVTRAJ_CHECK(!set->normalized || SameNormalization(set->normalization, model->normalization),
+                   "train: fine-tuning normalises the windows with the model's normalisation; "
+                   "pass them in original units");
+    }
+  }
+  const Normalization norm = options.fine_tune ? model->normalization : train.normalization;
+  EVTRAJ_CHECK(options.fine_tune || validation.size() == 0 ||
+                   SameNormalization(validation.normalization, norm),
                "train: the validation windows carry another normalisation than the training ones");
   WindowSet train_store, val_store;
   const WindowSet& tn = Normalised(train, norm, &train_store);
@@ -200,6 +209,13 @@ TrainSummary Train(const WindowSet& train, const WindowSet& validation, const Tr
   std::vector<double> val_sse;
   const size_t n = tn.size();
   const double values_per_window = static_cast<double>(shape.w_out) * shape.output_size;
+
+  // fine-tuning: the initial weights are the epoch-0 candidate (kept unless an epoch beats them)
+  const bool initial_competes = options.fine_tune && !summary.resumed && vn.size() > 0;
+  if (initial_competes) {
+    record.best_val_loss = SetSquaredError(vn, p, chunk, pool, nets, val_index, val_sse) /
+                           (static_cast<double>(vn.size()) * values_per_window);
+  }
 
   const int first_epoch = record.epochs_done;
   Progress progress("train", static_cast<int64_t>(std::max(0, options.epochs - first_epoch)) * n,
@@ -288,8 +304,9 @@ TrainSummary Train(const WindowSet& train, const WindowSet& validation, const Tr
   summary.best_epoch = record.best_epoch;
   summary.best_val_loss = record.best_val_loss;
 
-  // no epoch improved on the initial weights (e.g. epochs = 0): keep them.
-  model->params = ToDouble(record.best_epoch > 0 ? best : p);
+  // no epoch improved on the initial weights (e.g. epochs = 0): keep them. A fine-tune whose
+  // initial weights stayed best on validation keeps them (best_epoch 0).
+  model->params = ToDouble(record.best_epoch > 0 || options.fine_tune ? best : p);
   model->normalization = norm;
   model->training = record;
   return summary;

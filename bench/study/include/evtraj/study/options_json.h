@@ -141,6 +141,7 @@ inline void to_json(nlohmann::json& j, const TrainOptions& o) {
        {"batch_windows", o.batch_windows},
        {"adam", o.adam},
        {"seed", o.seed},
-       {"chunk_windows", o.chunk_windows}};
+       {"chunk_windows", o.chunk_windows},
+       {"fine_tune", o.fine_tune}};
 }
 }  // namespace evtraj

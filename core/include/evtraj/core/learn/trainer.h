@@ -31,6 +31,11 @@ struct TrainOptions {
   std::filesystem::path checkpoint_dir;
   // Continue from the checkpoint in checkpoint_dir when there is one (else start afresh).
   bool resume = false;
+  // Fine-tuning: the model's weights *and its normalisation* are the starting point. The sets
+  // are normalised with the model's normalisation (so the weights see inputs in the units they
+  // were trained on, not the new data's statistics), and the initial weights compete as epoch 0
+  // on validation, so fine-tuning can only keep or lower the validation loss.
+  bool fine_tune = false;
   // No progress lines on stderr.
   bool quiet = false;
 
