@@ -181,7 +181,8 @@ TEST(LstmTrain, FineTuneKeepsTheModelsNormalisationAndItsWeightsWhenBest) {
   auto tracks = testing::BouncingParabolas(24, 80, 7);
   for (auto& track : tracks)
     for (auto& s : track) s.u_px += 40;
-  const std::vector<Track> train(tracks.begin(), tracks.end() - 4), val(tracks.end() - 4, tracks.end());
+  const std::vector<Track> train(tracks.begin(), tracks.end() - 4),
+      val(tracks.end() - 4, tracks.end());
   WindowSet new_train = testing::Windows(train, 6, 8), new_val = testing::Windows(val, 6, 8);
   new_train.normalization = ComputeNormalization(new_train);
   new_val.normalization = new_train.normalization;
