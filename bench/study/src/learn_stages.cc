@@ -282,8 +282,8 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
     tune_options.checkpoint_dir += "-finetune";
     tune_options.resume = train_options.resume;
     Seq2SeqModel tuned = synthetic;
-    const TrainSummary tuned_trained =
-        TrainAndSave(tune_options, dataset.train, dataset.validation, dir / "model_finetuned", &tuned);
+    const TrainSummary tuned_trained = TrainAndSave(tune_options, dataset.train, dataset.validation,
+                                                    dir / "model_finetuned", &tuned);
 
     json fitted;
     const BallisticOptions ballistic =

@@ -137,11 +137,7 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Seq2SeqShape, input_size, hidden
 // What a training's result depends on: not threads (results do not depend on them), checkpoint
 // folder, resume or quiet.
 inline void to_json(nlohmann::json& j, const TrainOptions& o) {
-  j = {{"epochs", o.epochs},
-       {"batch_windows", o.batch_windows},
-       {"adam", o.adam},
-       {"seed", o.seed},
-       {"chunk_windows", o.chunk_windows},
-       {"fine_tune", o.fine_tune}};
+  j = {{"epochs", o.epochs}, {"batch_windows", o.batch_windows}, {"adam", o.adam},
+       {"seed", o.seed},     {"chunk_windows", o.chunk_windows}, {"fine_tune", o.fine_tune}};
 }
 }  // namespace evtraj
