@@ -24,6 +24,7 @@ evtraj_core_group(util
     src/util/atomic_file.cc
     src/util/hash.cc
     src/util/json.cc
+    src/util/json_fields.cc
     src/util/ks_test.cc
     src/util/parallel_for.cc
     src/util/progress.cc

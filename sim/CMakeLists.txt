@@ -3,7 +3,6 @@
 add_library(evtraj_scene
   src/camera.cc
   src/ground_truth.cc
-  src/json_fields.cc
   src/scene_loader.cc
 )
 add_library(evtraj::scene ALIAS evtraj_scene)
@@ -46,7 +45,7 @@ endif()
 
 # code hashes (stage cache keys): the scene/camera library and the simulator
 evtraj_code_hash(scene ${CMAKE_CURRENT_SOURCE_DIR}/include/evtraj/scene ${CMAKE_CURRENT_SOURCE_DIR}/src/camera.cc
-                 ${CMAKE_CURRENT_SOURCE_DIR}/src/ground_truth.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/json_fields.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/json_fields.h
+                 ${CMAKE_CURRENT_SOURCE_DIR}/src/ground_truth.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/json_fields.h
                  ${CMAKE_CURRENT_SOURCE_DIR}/src/scene_loader.cc)
 evtraj_code_hash(sim ${CMAKE_CURRENT_SOURCE_DIR}/include/evtraj/sim ${CMAKE_CURRENT_SOURCE_DIR}/src/dataset.cc
                  ${CMAKE_CURRENT_SOURCE_DIR}/src/simulator.cc)

@@ -19,6 +19,7 @@ using detail::AtLeast;
 using detail::Between;
 using detail::Fields;
 using detail::Positive;
+using detail::Vector3;
 
 // Bullet clamps combined friction at 10; larger values mean nothing.
 constexpr double kMaxFriction = 10.0;
@@ -45,9 +46,9 @@ CameraModel ReadCamera(Fields f) {
     const auto d = f.Numbers("distortion", 5, AnyFinite(), "k1, k2, p1, p2, k3");
     for (size_t i = 0; i < 5; ++i) c.distortion[i] = d[i];
   }
-  const Eigen::Vector3d eye = f.Vector3("eye_m", AnyFinite(), "camera centre, world, metres");
+  const Eigen::Vector3d eye = Vector3(f, "eye_m", AnyFinite(), "camera centre, world, metres");
   const Eigen::Vector3d target =
-      f.Vector3("target_m", AnyFinite(), "point on the optical axis, world, metres");
+      Vector3(f, "target_m", AnyFinite(), "point on the optical axis, world, metres");
   EVTRAJ_CHECK((target - eye).norm() > 1e-6, f.source(), ": ", f.PathOf("target_m"),
                ": equals eye_m; expected a point the camera looks at, away from the eye");
   if (f.Has("roll_deg")) {
@@ -62,8 +63,8 @@ CameraModel ReadCamera(Fields f) {
 
 Table ReadTable(Fields f) {
   Table t;
-  t.size_m = f.Vector3("size_m", Positive(), "box extents x, y, z, metres");
-  t.top_center_m = f.Vector3("top_center_m", AnyFinite(), "centre of the top face, metres");
+  t.size_m = Vector3(f, "size_m", Positive(), "box extents x, y, z, metres");
+  t.top_center_m = Vector3(f, "top_center_m", AnyFinite(), "centre of the top face, metres");
   EVTRAJ_CHECK(t.top_center_m.z() - t.size_m.z() >= -1e-9, f.source(), ": ", f.PathOf("size_m"),
                "/2: found height ", t.size_m.z(), " m with the top at z = ", t.top_center_m.z(),
                " m, expected the box to stand on the floor or above it");
@@ -103,7 +104,7 @@ Lighting ReadLighting(Fields f) {
   l.ambient = f.Number("ambient", Between(0, 1), "ambient light fraction");
   l.directional_intensity =
       f.Number("directional_intensity", AtLeast(0), "directional light intensity");
-  l.direction = f.Vector3("direction", AnyFinite(), "direction the light travels, world");
+  l.direction = Vector3(f, "direction", AnyFinite(), "direction the light travels, world");
   EVTRAJ_CHECK(l.direction.norm() > 1e-9, f.source(), ": ", f.PathOf("direction"),
                ": found a zero vector, expected a non-zero direction");
   l.exposure = f.Number("exposure", Positive(), "luminance per unit of shaded albedo");
@@ -113,8 +114,8 @@ Lighting ReadLighting(Fields f) {
 
 Range3 ReadRange(Fields f, const std::string& what) {
   Range3 r;
-  r.min = f.Vector3("min", AnyFinite(), "lower bound of " + what);
-  r.max = f.Vector3("max", AnyFinite(), "upper bound of " + what);
+  r.min = Vector3(f, "min", AnyFinite(), "lower bound of " + what);
+  r.max = Vector3(f, "max", AnyFinite(), "upper bound of " + what);
   for (int i = 0; i < 3; ++i) {
     EVTRAJ_CHECK(r.min[i] <= r.max[i], f.source(), ": ", f.PathOf("min"), "/", i, ": found ",
                  r.min[i], " > max ", r.max[i], ", expected min <= max");

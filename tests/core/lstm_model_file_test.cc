@@ -96,12 +96,12 @@ TEST(LstmModelFile, RejectsAWrongShape) {
   const fs::path dir2 = Saved(SomeModel(DecoderInput::kRepeat), "hidden");
   EditJson(dir2, [](json& j) { j["architecture"]["hidden_size"] = 11; });
   message = LoadError(dir2);
-  EXPECT_NE(message.find("architecture.parameters"), std::string::npos) << message;
+  EXPECT_NE(message.find("/architecture/parameters"), std::string::npos) << message;
 
   const fs::path dir3 = Saved(SomeModel(DecoderInput::kRepeat), "type");
   EditJson(dir3, [](json& j) { j["architecture"]["w_in"] = "twenty"; });
   message = LoadError(dir3);
-  EXPECT_NE(message.find("architecture.w_in"), std::string::npos) << message;
+  EXPECT_NE(message.find("/architecture/w_in"), std::string::npos) << message;
 }
 
 TEST(LstmModelFile, RejectsTruncatedOrCorruptWeights) {

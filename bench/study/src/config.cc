@@ -8,7 +8,7 @@
 
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
-#include "evtraj/core/util/json.h"
+#include "evtraj/core/util/json_fields.h"
 #include "evtraj/study/options_json.h"
 
 namespace evtraj::study {
@@ -18,142 +18,7 @@ using nlohmann::json;
 
 namespace {
 
-std::string Describe(const json& v) {
-  std::string text = v.dump();
-  if (text.size() > 40) text = text.substr(0, 37) + "...";
-  return text + " (" + v.type_name() + ")";
-}
-
-// A view of one JSON object at `path` of `source`: optional members with defaults, and
-// Finish() rejecting members nobody asked for.
-class Fields {
- public:
-  Fields(const json& value, std::string path, const std::string& source)
-      : value_(&value), path_(std::move(path)), source_(&source) {
-    if (!value.is_object()) Bad(path_.empty() ? "/" : path_, value, "an object");
-  }
-
-  bool Has(const std::string& key) const { return value_->contains(key); }
-  std::string PathOf(const std::string& key) const { return path_ + "/" + key; }
-  const std::string& path() const { return path_; }
-
-  [[noreturn]] void Bad(const std::string& path, const json& value,
-                        const std::string& expected) const {
-    Fail(*source_, ": ", path, ": expected ", expected, ", got ", Describe(value));
-  }
-  [[noreturn]] void BadMessage(const std::string& path, const std::string& message) const {
-    Fail(*source_, ": ", path, ": ", message);
-  }
-
-  void Int(const std::string& key, int lo, int hi, int* out) {
-    if (const json* v = Get(key)) *out = CheckInt(*v, PathOf(key), lo, hi);
-  }
-  void Seed(const std::string& key, uint64_t* out) {
-    if (const json* v = Get(key)) {
-      if (!v->is_number_unsigned()) Bad(PathOf(key), *v, "a non-negative integer seed");
-      *out = v->get<uint64_t>();
-    }
-  }
-  // A number in (lo, hi] when lo_open, else [lo, hi].
-  void Number(const std::string& key, double lo, double hi, bool lo_open, double* out) {
-    if (const json* v = Get(key)) *out = CheckNumber(*v, PathOf(key), lo, hi, lo_open);
-  }
-  void Bool(const std::string& key, bool* out) {
-    if (const json* v = Get(key)) {
-      if (!v->is_boolean()) Bad(PathOf(key), *v, "true or false");
-      *out = v->get<bool>();
-    }
-  }
-  void String(const std::string& key, const std::set<std::string>& allowed, std::string* out) {
-    if (const json* v = Get(key)) {
-      std::string expected = "a non-empty string";
-      if (!allowed.empty()) {
-        expected = "one of";
-        for (const auto& a : allowed) expected += " \"" + a + "\"";
-      }
-      if (!v->is_string() || v->get<std::string>().empty() ||
-          (!allowed.empty() && !allowed.contains(v->get<std::string>()))) {
-        Bad(PathOf(key), *v, expected);
-      }
-      *out = v->get<std::string>();
-    }
-  }
-  void Ints(const std::string& key, int lo, int hi, std::vector<int>* out) {
-    if (const json* v = Get(key)) {
-      if (!v->is_array()) Bad(PathOf(key), *v, "an array of integers");
-      out->clear();
-      for (size_t i = 0; i < v->size(); ++i) {
-        out->push_back(CheckInt((*v)[i], PathOf(key) + "/" + std::to_string(i), lo, hi));
-      }
-      CheckDistinct(key, *out);
-    }
-  }
-  void Numbers(const std::string& key, double lo, double hi, bool lo_open,
-               std::vector<double>* out) {
-    if (const json* v = Get(key)) {
-      if (!v->is_array()) Bad(PathOf(key), *v, "an array of numbers");
-      out->clear();
-      for (size_t i = 0; i < v->size(); ++i) {
-        out->push_back(
-            CheckNumber((*v)[i], PathOf(key) + "/" + std::to_string(i), lo, hi, lo_open));
-      }
-      CheckDistinct(key, *out);
-    }
-  }
-  // A member object (an empty one when absent).
-  Fields Object(const std::string& key) {
-    static const json kEmpty = json::object();
-    const json* v = Get(key);
-    return Fields(v ? *v : kEmpty, PathOf(key), *source_);
-  }
-  const json* Get(const std::string& key) {
-    used_.insert(key);
-    auto it = value_->find(key);
-    return it == value_->end() ? nullptr : &*it;
-  }
-
-  void Finish() const {
-    for (const auto& [key, v] : value_->items()) {
-      if (!used_.contains(key)) {
-        std::string known;
-        for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
-        BadMessage(PathOf(key), "unknown key (expected one of: " + known + ")");
-      }
-    }
-  }
-
- private:
-  int CheckInt(const json& v, const std::string& path, int lo, int hi) const {
-    const std::string expected =
-        "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-    if (!v.is_number_integer()) Bad(path, v, expected);
-    const int64_t x = v.get<int64_t>();
-    if (v.is_number_unsigned() && v.get<uint64_t>() > static_cast<uint64_t>(hi)) {
-      Bad(path, v, expected);
-    }
-    if (x < lo || x > hi) Bad(path, v, expected);
-    return static_cast<int>(x);
-  }
-  double CheckNumber(const json& v, const std::string& path, double lo, double hi,
-                     bool lo_open) const {
-    std::ostringstream expected;
-    expected << "a number in " << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
-    if (!v.is_number()) Bad(path, v, expected.str());
-    const double x = v.get<double>();
-    if (!std::isfinite(x) || (lo_open ? x <= lo : x < lo) || x > hi) Bad(path, v, expected.str());
-    return x;
-  }
-  template <typename T>
-  void CheckDistinct(const std::string& key, const std::vector<T>& values) const {
-    const std::set<T> unique(values.begin(), values.end());
-    if (unique.size() != values.size()) BadMessage(PathOf(key), "values must be distinct");
-  }
-
-  const json* value_;
-  std::string path_;
-  const std::string* source_;
-  std::set<std::string> used_;
-};
+using Fields = JsonFields;
 
 fs::path Resolve(const fs::path& base_dir, const std::string& text) {
   const fs::path p(text);
@@ -200,9 +65,9 @@ void ParseSplit(Fields f, const DatasetConfig& dataset, SplitConfig* split) {
     split->validation = c[1];
     split->test = c[2];
   } else {
-    f.Number("train", 0, 1, true, &split->train);
-    f.Number("validation", 0, 1, true, &split->validation);
-    f.Number("test", 0, 1, true, &split->test);
+    f.Number("train", Interval{0, 1, true}, &split->train);
+    f.Number("validation", Interval{0, 1, true}, &split->validation);
+    f.Number("test", Interval{0, 1, true}, &split->test);
     if (std::abs(split->train + split->validation + split->test - 1) > 1e-9) {
       f.BadMessage(f.path(), "fractions must add up to 1");
     }
@@ -217,12 +82,7 @@ double SplitConfig::validation_fraction() const { return validation / (train + v
 
 BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
                              const fs::path& base_dir) {
-  json root;
-  try {
-    root = ParseJsonRejectingDuplicates(text, source);
-  } catch (const json::parse_error& e) {
-    Fail(source, ": not valid JSON: ", e.what());
-  }
+  const json root = ParseJsonText(text, source);
   BenchConfig c;
   Fields top(root, "", source);
   const json* name = top.Get("name");
@@ -238,14 +98,14 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
   c.scene = Resolve(base_dir, c.scene_text);
 
   {
-    Fields f = top.Object("dataset");
+    Fields f = top.ObjectOrEmpty("dataset");
     f.Int("throws", 1, 100000, &c.dataset.throws);
     f.Seed("seed", &c.dataset.seed);
     f.Bool("flips", &c.dataset.flips);
     f.Int("threads", 1, 256, &c.dataset.threads);
     f.Finish();
   }
-  ParseSplit(top.Object("split"), c.dataset, &c.split);
+  ParseSplit(top.ObjectOrEmpty("split"), c.dataset, &c.split);
   if (const json* e = top.Get("emulation")) {
     if (!e->is_object()) top.Bad("/emulation", *e, "an object");
     json options = *e;
@@ -260,28 +120,28 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
   if (const json* t = top.Get("tracker"))
     c.tracker = ReadOptions<TrackerOptions>(*t, source, "/tracker");
   {
-    Fields f = top.Object("windows");
+    Fields f = top.ObjectOrEmpty("windows");
     f.Int("w_in", 2, 1000, &c.windows.w_in);
     f.Int("w_out", 1, 1000, &c.windows.w_out);
     f.Ints("w_out_sweep", 1, 1000, &c.windows.w_out_sweep);
     f.Ints("w_in_sweep", 2, 1000, &c.windows.w_in_sweep);
-    f.Number("sweep_d_px", 0, 1000, true, &c.windows.sweep_d_px);
+    f.Number("sweep_d_px", Interval{0, 1000, true}, &c.windows.sweep_d_px);
     f.Finish();
   }
   {
-    Fields f = top.Object("sampling");
-    f.Numbers("spatial_d_px", 0, 1000, true, &c.sampling.spatial_d_px);
-    f.Numbers("fixed_f_ms", 0, 10000, true, &c.sampling.fixed_f_ms);
-    f.Number("input_window_ms", 0, 100000, true, &c.sampling.input_window_ms);
-    f.Number("output_window_ms", 0, 100000, true, &c.sampling.output_window_ms);
+    Fields f = top.ObjectOrEmpty("sampling");
+    f.Numbers("spatial_d_px", Interval{0, 1000, true}, &c.sampling.spatial_d_px);
+    f.Numbers("fixed_f_ms", Interval{0, 10000, true}, &c.sampling.fixed_f_ms);
+    f.Number("input_window_ms", Interval{0, 100000, true}, &c.sampling.input_window_ms);
+    f.Number("output_window_ms", Interval{0, 100000, true}, &c.sampling.output_window_ms);
     f.String("spatial_mode", {"crossing", "first-past"}, &c.sampling.spatial_mode);
     f.Finish();
   }
   {
-    Fields f = top.Object("training");
+    Fields f = top.ObjectOrEmpty("training");
     f.Int("epochs", 1, 100000, &c.training.epochs);
     f.Int("batch", 1, 1 << 20, &c.training.batch);
-    f.Number("learning_rate", 0, 10, true, &c.training.learning_rate);
+    f.Number("learning_rate", Interval{0, 10, true}, &c.training.learning_rate);
     f.Int("hidden", 1, 4096, &c.training.hidden);
     f.String("decoder", {"repeat", "ar", "zeros"}, &c.training.decoder);
     f.Seed("seed", &c.training.seed);
@@ -301,13 +161,13 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.Finish();
   }
   {
-    Fields f = top.Object("baselines");
+    Fields f = top.ObjectOrEmpty("baselines");
     f.Bool("enabled", &c.baselines.enabled);
-    f.Number("restitution", 0, 1, false, &c.baselines.restitution);
+    f.Number("restitution", Interval{0, 1, false}, &c.baselines.restitution);
     f.Finish();
   }
   {
-    Fields f = top.Object("recorded");
+    Fields f = top.ObjectOrEmpty("recorded");
     if (const json* v = f.Get("enabled")) {
       if (v->is_boolean()) {
         c.recorded.mode = v->get<bool>() ? "on" : "off";
@@ -319,10 +179,10 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     }
     f.String("path", {}, &c.recorded.path_text);
     f.Int("folds", 2, 70, &c.recorded.folds);
-    f.Number("validation_fraction", 0, 0.5, false, &c.recorded.validation_fraction);
+    f.Number("validation_fraction", Interval{0, 0.5, false}, &c.recorded.validation_fraction);
     {
-      Fields t = f.Object("finetune");
-      t.Number("learning_rate", 0, 1, true, &c.recorded.finetune_learning_rate);
+      Fields t = f.ObjectOrEmpty("finetune");
+      t.Number("learning_rate", Interval{0, 1, true}, &c.recorded.finetune_learning_rate);
       t.Int("epochs", 0, 100000, &c.recorded.finetune_epochs);
       t.Finish();
     }
@@ -336,11 +196,11 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.Finish();
   }
   {
-    Fields f = top.Object("statistics");
+    Fields f = top.ObjectOrEmpty("statistics");
     f.Int("resamples", 100, 1000000, &c.statistics.resamples);
-    f.Number("level", 0.5, 0.999, false, &c.statistics.level);
+    f.Number("level", Interval{0.5, 0.999, false}, &c.statistics.level);
     f.Seed("seed", &c.statistics.seed);
-    f.Number("alpha", 0, 0.5, true, &c.statistics.alpha);
+    f.Number("alpha", Interval{0, 0.5, true}, &c.statistics.alpha);
     f.Finish();
   }
   top.Finish();

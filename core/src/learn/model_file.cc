@@ -10,6 +10,7 @@
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
 #include "evtraj/core/util/hash.h"
+#include "evtraj/core/util/json_fields.h"
 
 namespace evtraj {
 
@@ -24,33 +25,30 @@ namespace fs = std::filesystem;
 constexpr const char* kModelFormat = "evtraj-seq2seq-lstm";
 constexpr const char* kCheckpointFormat = "evtraj-seq2seq-checkpoint";
 
-// The field at `key` of object `j` (JSON path `path`), or an error naming the file and path.
+// Model files are read with the strict JSON reader (util/json_fields.h): `path` is the JSON path
+// of object `j` ("" = the root), errors name the file and the member's path.
 const json& Field(const json& j, const std::string& key, const std::string& path,
                   const fs::path& file) {
-  EVTRAJ_CHECK(j.is_object(), file.string(), ": ", path, " must be an object");
-  const auto it = j.find(key);
-  EVTRAJ_CHECK(it != j.end(), file.string(), ": missing field ", path, ".", key);
-  return *it;
+  const std::string source = file.string();
+  return JsonFields(j, path, source).Require(key, "a value");
 }
 
 template <typename V>
 V Get(const json& j, const std::string& key, const std::string& path, const fs::path& file) {
-  const json& f = Field(j, key, path, file);
-  try {
-    if constexpr (std::is_same_v<V, double>) {
-      // JSON has no infinity: null stands for it (a loss before training).
-      if (f.is_null()) return std::numeric_limits<double>::infinity();
-      EVTRAJ_CHECK(f.is_number(), "not a number");
-    } else if constexpr (std::is_integral_v<V>) {
-      EVTRAJ_CHECK(f.is_number_integer(), "not an integer");
-      if constexpr (std::is_unsigned_v<V>) EVTRAJ_CHECK(f.is_number_unsigned(), "negative");
-    } else if constexpr (std::is_same_v<V, std::string>) {
-      EVTRAJ_CHECK(f.is_string(), "not a string");
-    }
-    return f.get<V>();
-  } catch (const std::exception& e) {
-    Fail(file.string(), ": field ", path, ".", key, " has the wrong type (", e.what(), "), got ",
-         f.dump());
+  const std::string source = file.string();
+  JsonFields f(j, path, source);
+  if constexpr (std::is_same_v<V, double>) {
+    // JSON has no infinity: null stands for it (a loss before training).
+    if (f.Require(key, "a number or null").is_null())
+      return std::numeric_limits<double>::infinity();
+    return f.Number(key, AnyFinite(), key);
+  } else if constexpr (std::is_same_v<V, std::string>) {
+    return f.String(key, key);
+  } else if constexpr (std::is_unsigned_v<V>) {
+    return static_cast<V>(f.Unsigned(key, key));
+  } else {
+    return static_cast<V>(
+        f.Integer(key, std::numeric_limits<V>::min(), std::numeric_limits<V>::max(), key));
   }
 }
 
@@ -74,9 +72,9 @@ json ShapeToJson(const Seq2SeqShape& shape) {
 }
 
 Seq2SeqShape ShapeFromJson(const json& j, const fs::path& file) {
-  const std::string p = "architecture";
+  const std::string p = "/architecture";
   EVTRAJ_CHECK(Get<std::string>(j, "type", p, file) == "seq2seq_lstm", file.string(), ": ", p,
-               ".type must be \"seq2seq_lstm\"");
+               "/type must be \"seq2seq_lstm\"");
   Seq2SeqShape shape;
   shape.input_size = Get<int>(j, "input_size", p, file);
   shape.hidden_size = Get<int>(j, "hidden_size", p, file);
@@ -93,15 +91,15 @@ Seq2SeqShape ShapeFromJson(const json& j, const fs::path& file) {
   const json& list = Field(j, "parameters", p, file);
   const auto layout = ParamLayout(shape);
   EVTRAJ_CHECK(list.is_array() && list.size() == layout.size(), file.string(), ": ", p,
-               ".parameters must list ", layout.size(), " tensors");
+               "/parameters must list ", layout.size(), " tensors");
   for (size_t k = 0; k < layout.size(); ++k) {
-    const std::string path = p + ".parameters[" + std::to_string(k) + "]";
+    const std::string path = p + "/parameters/" + std::to_string(k);
     const auto& t = layout[k];
     const json expected_shape = t.cols == 1 ? json{t.rows} : json{t.rows, t.cols};
     EVTRAJ_CHECK(Get<std::string>(list[k], "name", path, file) == t.name, file.string(), ": ", path,
-                 ".name is ", list[k]["name"].dump(), ", expected \"", t.name, "\"");
+                 "/name is ", list[k]["name"].dump(), ", expected \"", t.name, "\"");
     EVTRAJ_CHECK(Field(list[k], "shape", path, file) == expected_shape, file.string(), ": ", path,
-                 ".shape of ", t.name, " is ", list[k]["shape"].dump(), ", expected ",
+                 "/shape of ", t.name, " is ", list[k]["shape"].dump(), ", expected ",
                  expected_shape.dump(), " for this architecture");
   }
   return shape;
@@ -126,7 +124,7 @@ json TrainingToJson(const TrainingRecord& r) {
 }
 
 TrainingRecord TrainingFromJson(const json& j, const fs::path& file) {
-  const std::string p = "training";
+  const std::string p = "/training";
   TrainingRecord r;
   r.epochs = Get<int>(j, "epochs", p, file);
   r.batch_windows = Get<int>(j, "batch_windows", p, file);
@@ -170,14 +168,14 @@ std::vector<double> ReadBlob(const json& desc, const std::string& path, size_t e
                              const fs::path& json_file) {
   const auto name = Get<std::string>(desc, "file", path, json_file);
   EVTRAJ_CHECK(name.find('/') == std::string::npos && !name.empty() && name != "..",
-               json_file.string(), ": ", path, ".file must be a file name beside it, got \"", name,
+               json_file.string(), ": ", path, "/file must be a file name beside it, got \"", name,
                "\"");
   EVTRAJ_CHECK(Get<std::string>(desc, "dtype", path, json_file) == "float64", json_file.string(),
-               ": ", path, ".dtype must be \"float64\"");
+               ": ", path, "/dtype must be \"float64\"");
   EVTRAJ_CHECK(Get<std::string>(desc, "byte_order", path, json_file) == "little",
-               json_file.string(), ": ", path, ".byte_order must be \"little\"");
+               json_file.string(), ": ", path, "/byte_order must be \"little\"");
   const auto count = Get<size_t>(desc, "count", path, json_file);
-  EVTRAJ_CHECK(count == expected_count, json_file.string(), ": ", path, ".count is ", count,
+  EVTRAJ_CHECK(count == expected_count, json_file.string(), ": ", path, "/count is ", count,
                ", expected ", expected_count, " for this architecture");
   const fs::path blob_file = json_file.parent_path() / name;
   const std::string bytes = ReadFile(blob_file);
@@ -186,7 +184,7 @@ std::vector<double> ReadBlob(const json& desc, const std::string& path, size_t e
                " bytes, expected ", count * sizeof(double), " (", count, " float64 values)");
   const auto hash = Get<std::string>(desc, "fnv1a64", path, json_file);
   EVTRAJ_CHECK(ContentHash(bytes) == hash, blob_file.string(), ": content hash ",
-               ContentHash(bytes), " does not match ", path, ".fnv1a64 = ", hash, " in ",
+               ContentHash(bytes), " does not match ", path, "/fnv1a64 = ", hash, " in ",
                json_file.string(), " (corrupt or from another model)");
   std::vector<double> values(count);
   if (count > 0) std::memcpy(values.data(), bytes.data(), bytes.size());
@@ -260,7 +258,7 @@ Seq2SeqModel LoadModel(const fs::path& path) {
   CheckFormat(j, kModelFormat, file);
   Seq2SeqModel model = ModelFromHeader(j, file);
   model.params =
-      ReadBlob(Field(j, "weights", "", file), ".weights", model.shape.parameter_count(), file);
+      ReadBlob(Field(j, "weights", "", file), "/weights", model.shape.parameter_count(), file);
   return model;
 }
 
@@ -292,7 +290,7 @@ TrainingCheckpoint LoadCheckpoint(const fs::path& dir) {
   TrainingCheckpoint c;
   c.model = ModelFromHeader(j, file);
   const size_t n = c.model.shape.parameter_count();
-  const auto state = ReadBlob(Field(j, "state", "", file), ".state", 4 * n, file);
+  const auto state = ReadBlob(Field(j, "state", "", file), "/state", 4 * n, file);
   c.model.params.assign(state.begin(), state.begin() + n);
   c.best_params.assign(state.begin() + n, state.begin() + 2 * n);
   c.adam_m.assign(state.begin() + 2 * n, state.begin() + 3 * n);
