@@ -50,7 +50,7 @@ TEST(BenchConfig, DefaultsFillMissingSections) {
   EXPECT_TRUE(c.split.fractions);
   EXPECT_DOUBLE_EQ(c.split.train_fraction(), 0.94);
   EXPECT_EQ(c.training.decoder, "repeat");
-  EXPECT_DOUBLE_EQ(c.recorded.finetune_learning_rate, 0.001);
+  EXPECT_EQ(c.recorded.finetune_learning_rates, (std::vector<double>{0.01, 0.003, 0.001}));
   EXPECT_EQ(c.recorded.finetune_epochs, 0);
   const BenchConfig fractions = ParseBenchConfig(
       R"({"name": "x", "scene": "s.json",
@@ -113,8 +113,10 @@ TEST(BenchConfig, ErrorsNameFilePathAndExpectation) {
   ExpectError(head + R"("recorded": {"enabled": true, "path": "/no/such/dir"}})",
               {"/recorded/path", "/no/such/dir"});
   ExpectError(head + R"("recorded": {"enabled": "yes"}})", {"/recorded/enabled", "\"auto\""});
-  ExpectError(head + R"("recorded": {"finetune": {"learning_rate": 0}}})",
-              {"/recorded/finetune/learning_rate", "(0, 1]"});
+  ExpectError(head + R"("recorded": {"finetune": {"learning_rates": [0.01, 0]}}})",
+              {"/recorded/finetune/learning_rates/1", "(0, 1]"});
+  ExpectError(head + R"("recorded": {"finetune": {"learning_rates": []}}})",
+              {"/recorded/finetune/learning_rates", "at least one"});
   ExpectError(head + R"("recorded": {"finetune": {"lr": 0.1}}})",
               {"/recorded/finetune/lr", "unknown key"});
 }

@@ -182,7 +182,9 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.Number("validation_fraction", Interval{0, 0.5, false}, &c.recorded.validation_fraction);
     {
       Fields t = f.ObjectOrEmpty("finetune");
-      t.Number("learning_rate", Interval{0, 1, true}, &c.recorded.finetune_learning_rate);
+      t.Numbers("learning_rates", Interval{0, 1, true}, &c.recorded.finetune_learning_rates);
+      if (c.recorded.finetune_learning_rates.empty())
+        t.BadMessage(t.PathOf("learning_rates"), "give at least one learning rate");
       t.Int("epochs", 0, 100000, &c.recorded.finetune_epochs);
       t.Finish();
     }
@@ -266,7 +268,7 @@ json BenchConfig::ToJson() const {
         {"folds", recorded.folds},
         {"validation_fraction", recorded.validation_fraction},
         {"finetune",
-         {{"learning_rate", recorded.finetune_learning_rate},
+         {{"learning_rates", recorded.finetune_learning_rates},
           {"epochs", recorded.finetune_epochs}}}}},
       {"statistics",
        {{"resamples", statistics.resamples},

@@ -9,6 +9,7 @@
 #include "evtraj/core/util/error.h"
 #include "evtraj/core/util/hash.h"
 #include "evtraj/core/util/progress.h"
+#include "evtraj/core/util/quantile.h"
 #include "evtraj/emulator/emulation.h"
 #include "evtraj/scene/scene.h"
 #include "evtraj/sim/dataset.h"
@@ -112,22 +113,15 @@ void AddTrackerErrors(const fs::path& dir, int64_t n, json* summary) {
     const Track track = ReadTrack(dir / "tracks" / TrajectoryName(i, ".csv"));
     lost_trajectories += track.size() < 2 ? 1 : 0;
     const Track truth = ReadTrack(dir / "truth" / TrajectoryName(i, ".csv"));
-    size_t k = 0;
     for (const TrackPoint& p : track) {
-      while (k + 1 < truth.size() && truth[k + 1].t_us < p.t_us) ++k;
-      if (k + 1 >= truth.size() || truth[k].t_us > p.t_us) continue;
-      const double span = static_cast<double>(truth[k + 1].t_us - truth[k].t_us);
-      const double a = span > 0 ? (p.t_us - truth[k].t_us) / span : 0.0;
-      const double u = truth[k].u_px + a * (truth[k + 1].u_px - truth[k].u_px);
-      const double v = truth[k].v_px + a * (truth[k + 1].v_px - truth[k].v_px);
-      errors.push_back(std::hypot(p.u_px - u, p.v_px - v));
+      if (const auto at = InterpolateTrack(truth, p.t_us))
+        errors.push_back(std::hypot(p.u_px - at->u_px, p.v_px - at->v_px));
     }
   }
   double mean = 0;
   for (double x : errors) mean += x;
   mean = errors.empty() ? 0 : mean / errors.size();
-  std::sort(errors.begin(), errors.end());
-  const double p95 = errors.empty() ? 0 : errors[static_cast<size_t>(0.95 * (errors.size() - 1))];
+  const double p95 = errors.empty() ? 0 : Quantile(errors, 0.95);
   (*summary)["trajectories"] = n;
   (*summary)["tracker_error_mean_px"] = mean;
   (*summary)["tracker_error_p95_px"] = p95;

@@ -132,10 +132,10 @@ Seq2SeqModel NewModel(const TrainingConfig& c, const RunSpec& run) {
 // Everything a training's result depends on.
 // The fine-tuning of a pretrained model on the recorded throws (checkpoint and resume are set by
 // the stage).
-TrainOptions FineTuneOptions(const StageContext& context, uint64_t seed) {
+TrainOptions FineTuneOptions(const StageContext& context, uint64_t seed, double learning_rate) {
   const RecordedConfig& r = context.config->recorded;
   TrainOptions t = ToTrainOptions(context, nullptr, seed);
-  t.adam.learning_rate = r.finetune_learning_rate;
+  t.adam.learning_rate = learning_rate;
   if (r.finetune_epochs > 0) t.epochs = r.finetune_epochs;
   t.fine_tune = true;
   return t;
@@ -243,8 +243,10 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
   options["training"] = TrainingOptionsJson(context, run, seed);
   options["baselines"] = BaselineOptionsJson(c);
   options["fold"] = fold;
-  const TrainOptions tune_base = FineTuneOptions(context, seed);
-  options["finetune"] = tune_base;
+  std::vector<TrainOptions> tune_candidates;
+  for (double rate : c.recorded.finetune_learning_rates)
+    tune_candidates.push_back(FineTuneOptions(context, seed, rate));
+  options["finetune"] = tune_candidates;
   StageKey key =
       KeyOf("recorded", {{"synthetic_run", synthetic_run.key.hash}, {"recorded", recorded_hash}},
             std::move(options), kLearnCode);
@@ -274,16 +276,34 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
         TrainAndSave(mixed_options, mixed_train, mixed_validation, dir / "model_mixed", &mixed);
 
     // Pretrain -> fine-tune: the synthetic model's weights (and normalisation) trained further
-    // on the recorded training throws at recorded.finetune's smaller learning rate; the epoch
-    // kept, possibly the pretrained weights themselves, is chosen on the validation throws.
+    // on the recorded training throws, once per candidate learning rate; the rate and epoch kept
+    // (possibly the pretrained weights themselves) are the best on the validation throws.
     const Seq2SeqModel synthetic = LoadModel(synthetic_run.dir / "model");
-    TrainOptions tune_options = tune_base;
-    tune_options.checkpoint_dir = train_options.checkpoint_dir;
-    tune_options.checkpoint_dir += "-finetune";
-    tune_options.resume = train_options.resume;
-    Seq2SeqModel tuned = synthetic;
-    const TrainSummary tuned_trained = TrainAndSave(tune_options, dataset.train, dataset.validation,
-                                                    dir / "model_finetuned", &tuned);
+    Seq2SeqModel tuned;
+    TrainSummary tuned_trained;
+    json tune_record = json::array();
+    for (size_t k = 0; k < tune_candidates.size(); ++k) {
+      TrainOptions tune_options = tune_candidates[k];
+      tune_options.checkpoint_dir = train_options.checkpoint_dir;
+      tune_options.checkpoint_dir += "-finetune" + std::to_string(k);
+      tune_options.resume = train_options.resume;
+      Seq2SeqModel candidate = synthetic;
+      // checkpoints are kept until every candidate is done: an interrupted stage resumes each
+      const TrainSummary s = Train(dataset.train, dataset.validation, tune_options, &candidate);
+      tune_record.push_back({{"learning_rate", tune_options.adam.learning_rate},
+                             {"best_epoch", s.best_epoch},
+                             {"best_val_loss", s.best_val_loss}});
+      if (k == 0 || s.best_val_loss < tuned_trained.best_val_loss) {
+        tuned = std::move(candidate);
+        tuned_trained = s;
+      }
+    }
+    SaveModel(tuned, dir / "model_finetuned");
+    for (size_t k = 0; k < tune_candidates.size(); ++k) {
+      fs::path done = train_options.checkpoint_dir;
+      done += "-finetune" + std::to_string(k);
+      fs::remove_all(done);
+    }
 
     json fitted;
     const BallisticOptions ballistic =
@@ -298,6 +318,8 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
                     {"training", TrainingToJson(trained)},
                     {"training_mixed", TrainingToJson(mixed_trained)},
                     {"training_finetuned", TrainingToJson(tuned_trained)},
+                    {"finetune_candidates", tune_record},
+                    {"finetune_learning_rate", tuned.training.learning_rate},
                     {"mixed_train_windows",
                      {{"synthetic", w.synthetic.train.size()}, {"recorded", dataset.train.size()}}},
                     {"baselines_fitted", fitted}};

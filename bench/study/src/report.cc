@@ -526,6 +526,17 @@ void SimToRealMarkdown(const BenchConfig& config, const json& results, std::ostr
       md << "| " << name << " | " << CellWithInterval(gap[key]) << " | "
          << Cell(gap[key], "temporal_rmse_ms") << " |\n";
     }
+    std::string rates;
+    for (const json& fold : gap["folds"]) {
+      if (fold.contains("finetune_learning_rate"))
+        rates += (rates.empty() ? "" : ", ") + Fmt(fold["finetune_learning_rate"].get<double>(), 4);
+    }
+    if (!rates.empty()) {
+      md << "\nFine-tuning starts from the synthetic model (its weights and normalisation); the "
+            "learning rate and the epoch kept are chosen on each fold's validation throws, the "
+            "pretrained weights counting as epoch 0. Rates chosen, fold by fold: "
+         << rates << ".\n";
+    }
     md << "\n";
   }
 }

@@ -244,6 +244,8 @@ json SimToReal(const StageContext& context, const StageOutput& synthetic_run,
     const StageOutput gap = RecordedStage(context, synthetic_run, recorded_hash, main, k);
     (*timings)["recorded/fold" + std::to_string(k)] = gap.compute_seconds;
     json brief = {{"fold", k}, {"test_throws", gap.summary["split"]["test"]}};
+    if (gap.summary.contains("finetune_learning_rate"))
+      brief["finetune_learning_rate"] = gap.summary["finetune_learning_rate"];
     for (const char* model :
          {"trained_on_recorded", "trained_on_synthetic", "trained_on_synthetic_plus_recorded",
           "pretrained_synthetic_finetuned_recorded"}) {

@@ -10,6 +10,7 @@
 
 namespace evtraj::emulator {
 
+// Thread-safety: as every Renderer, one instance per thread.
 class AnalyticRenderer : public Renderer {
  public:
   explicit AnalyticRenderer(const scene::SceneModel& scene);

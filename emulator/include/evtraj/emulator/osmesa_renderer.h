@@ -16,6 +16,8 @@
 
 namespace evtraj::emulator {
 
+// Thread-safety: each thread needs its own OsmesaRenderer (an OSMesa context is current on one
+// thread); constructing several concurrently is safe (the module is loaded once, under a lock).
 class OsmesaRenderer : public Renderer {
  public:
   // Ball meshes are chosen per frame so that silhouette edges are at most this long in the

@@ -27,6 +27,9 @@
 
 namespace evtraj::emulator {
 
+// Thread-safety: a renderer holds its frame buffers (and OSMesa its GL context), so one instance
+// serves one thread at a time; render in parallel with one renderer per thread (as `emulate
+// --threads` does). The scene it was built from must outlive it.
 class Renderer {
  public:
   virtual ~Renderer() = default;

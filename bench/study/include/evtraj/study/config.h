@@ -130,11 +130,12 @@ struct RecordedConfig {
   int folds = 5;
   // Fraction of the recorded throws carved from each fold's training part for validation.
   double validation_fraction = 0.1;
-  // Synthetic pretrain -> recorded fine-tune: Adam's learning rate (default a tenth of the
-  // pretraining's 0.01, the usual fine-tuning choice: large steps erase what pretraining learnt)
-  // and the epochs (0 = training.epochs). The epoch kept is chosen on the fold's validation
-  // throws, with the pretrained weights themselves as epoch 0.
-  double finetune_learning_rate = 0.001;
+  // Synthetic pretrain -> recorded fine-tune: Adam's candidate learning rates and the epochs
+  // (0 = training.epochs). One fine-tune per rate; the rate and the epoch kept (the pretrained
+  // weights themselves count as epoch 0) are chosen on the fold's validation throws, never on its
+  // test throws. Small rates keep more of the pretraining, large ones adapt more; which wins
+  // depends on how close the synthetic data is, so it is measured, not assumed.
+  std::vector<double> finetune_learning_rates = {0.01, 0.003, 0.001};
   int finetune_epochs = 0;
 };
 

@@ -21,7 +21,8 @@ struct AdamOptions {
   void Validate() const;
 };
 
-// The optimiser state (moments and step count) for `size` parameters.
+// The optimiser state (moments and step count) for `size` parameters. Not thread-safe: one
+// optimiser per training, stepped by one thread.
 template <typename T>
 class Adam {
  public:

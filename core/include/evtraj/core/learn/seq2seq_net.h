@@ -14,6 +14,8 @@
 
 namespace evtraj {
 
+// Thread-safety: a net owns the workspaces of one batch, so one instance per thread (the trainer
+// keeps one per worker); the parameters are passed in and only read by Forward/Backward.
 template <typename T>
 class Seq2SeqNet {
  public:

@@ -84,6 +84,7 @@ double ComActivationFactor(double activation_fraction);
 
 // Online centre-of-mass tracker: one event at a time, O(1) per event while tracking (running
 // sums), O(queue_events) per acquisition attempt, no allocation after construction.
+// Thread-safety: one instance per event stream (it is mutable state), as Tracker.
 class CenterOfMassTracker {
  public:
   CenterOfMassTracker(const CenterOfMassOptions& options, int width, int height);

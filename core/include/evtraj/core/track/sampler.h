@@ -45,6 +45,8 @@ struct SamplerOptions {
   void Validate() const;
 };
 
+// Online sub-sampling of a tracker's output. Thread-safety: a sampler is mutable state for one
+// trajectory; sample trajectories in parallel with one sampler each.
 class Sampler {
  public:
   virtual ~Sampler() = default;

@@ -74,7 +74,8 @@ nlohmann::json TrackerOptionsToJson(const TrackerOptions& options);
 
 enum class TrackerState { kAcquiring, kTracking };
 
-// Online tracker: one event at a time, no allocation after construction.
+// Online tracker: one event at a time, no allocation after construction. Thread-safety: an
+// instance is mutable state for one event stream; track streams in parallel with one each.
 class Tracker {
  public:
   Tracker(const TrackerOptions& options, int width, int height);

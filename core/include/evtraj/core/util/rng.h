@@ -22,7 +22,8 @@ constexpr uint64_t DeriveSeed(uint64_t global_seed, uint64_t index, uint64_t str
   return Mix64(Mix64(Mix64(global_seed) ^ index) ^ (stream * 0xD1B54A32D192ED03ull));
 }
 
-// xoshiro256** generator with explicit distributions.
+// xoshiro256** generator with explicit distributions. Not thread-safe: give each thread (or each
+// item, with DeriveSeed) its own generator, which also keeps results independent of threads.
 class Rng {
  public:
   explicit Rng(uint64_t seed) {
