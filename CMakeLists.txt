@@ -57,6 +57,7 @@ add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(emulator)
 add_subdirectory(bench)
+add_subdirectory(examples)
 
 if(EVTRAJ_BUILD_TESTS)
   enable_testing()

@@ -13,6 +13,9 @@ add_executable(evtraj
   app/cmd_predict.cc
   app/cmd_bench.cc
   app/cmd_calibrate.cc
+  app/cmd_export.cc
+  app/cmd_score.cc
+  app/predict_modes.cc
 )
 target_include_directories(evtraj PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(evtraj PRIVATE evtraj::core CLI11::CLI11 evtraj_warnings)
@@ -40,7 +43,8 @@ target_link_libraries(evtraj_plot
 evtraj_code_hash(stage_data ${CMAKE_CURRENT_SOURCE_DIR}/study/src/data_stages.cc)
 evtraj_code_hash(stage_windows ${CMAKE_CURRENT_SOURCE_DIR}/study/src/run_windows.cc
                  ${CMAKE_CURRENT_SOURCE_DIR}/study/src/stages.h)
-evtraj_code_hash(stage_learn ${CMAKE_CURRENT_SOURCE_DIR}/study/src/learn_stages.cc)
+evtraj_code_hash(stage_learn ${CMAKE_CURRENT_SOURCE_DIR}/study/src/learn_stages.cc
+                 ${CMAKE_CURRENT_SOURCE_DIR}/study/src/score.cc)
 evtraj_code_hash_generate(${CMAKE_CURRENT_BINARY_DIR}/code_hash_table.cc)
 add_custom_target(evtraj_build_info
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/build_info.cc -DROOT=${PROJECT_SOURCE_DIR}
@@ -74,6 +78,10 @@ add_library(evtraj_study_driver
   study/src/run_windows.cc
   study/src/stage_util.cc
   study/src/study.cc
+  study/src/score.cc
+  study/src/export.cc
+  study/src/open_score.cc
+  study/src/online_replay.cc
 )
 add_library(evtraj::study_driver ALIAS evtraj_study_driver)
 target_include_directories(evtraj_study_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study/include)

@@ -25,6 +25,7 @@ evtraj_core_group(util
     src/util/hash.cc
     src/util/json.cc
     src/util/ks_test.cc
+    src/util/npz.cc
     src/util/parallel_for.cc
     src/util/progress.cc
     src/util/quantile.cc

@@ -6,10 +6,12 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/predict_modes.h"
 #include "evtraj/core/learn/async_predictor.h"
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/track/track.h"
 #include "evtraj/core/util/atomic_file.h"
+#include "evtraj/core/util/error.h"
 
 namespace evtraj::app {
 
@@ -20,10 +22,19 @@ struct PredictCommandOptions {
   std::filesystem::path in_path;
   std::filesystem::path out_path;
   int ball = 0;
+  // The open-benchmark modes (predict_modes.h).
+  std::filesystem::path windows_dir;
+  std::string set = "test";
+  bool serve = false;
 };
 
 void RunPredict(const PredictCommandOptions& o) {
   const Seq2SeqModel model = LoadModel(o.model_dir);
+  EVTRAJ_CHECK(!o.in_path.empty() + !o.windows_dir.empty() + o.serve == 1,
+               "predict: give one of --in FILE, --windows DIR or --serve");
+  if (o.serve) return ServePredictions(model);
+  EVTRAJ_CHECK(!o.out_path.empty(), "predict: --out is required");
+  if (!o.windows_dir.empty()) return PredictExportedSet(model, o.windows_dir, o.set, o.out_path);
   const Track track = ReadTrack(o.in_path, o.ball, true);
   AsyncPredictor predictor(model);
   std::ostringstream csv;
@@ -53,9 +64,14 @@ void AddPredictCommand(CLI::App& app) {
       "Asynchronous predictions along one trajectory file, as a CSV with columns "
       "t_now_us,k,t_us,u_px,v_px,toa_ms");
   cmd->add_option("--model", o->model_dir, "Model folder or its model.json (required)")->required();
-  cmd->add_option("--in", o->in_path, "Trajectory CSV (t_us,u_px,v_px) (required)")->required();
-  cmd->add_option("--out", o->out_path, "Predictions CSV to write (required)")->required();
+  cmd->add_option("--in", o->in_path, "Trajectory CSV (t_us,u_px,v_px)");
+  cmd->add_option("--out", o->out_path, "Predictions file to write");
   cmd->add_option("--ball", o->ball, "Ball index in a ground-truth file");
+  cmd->add_option("--windows", o->windows_dir,
+                  "Instead of --in: an export (evtraj export); writes a submission (.npz/.csv)");
+  cmd->add_option("--set", o->set, "With --windows: the set predicted");
+  cmd->add_flag("--serve", o->serve,
+                "Serve the asynchronous predictor on stdin/stdout (evtraj score --online)");
   cmd->callback([o] { RunPredict(*o); });
 }
 

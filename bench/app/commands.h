@@ -46,3 +46,13 @@ void AddBaselineCommand(CLI::App& app);
 void AddPredictCommand(CLI::App& app);
 
 }  // namespace evtraj::app
+
+namespace evtraj::app {
+
+// `evtraj export` (cmd_export.cc): a study run's windows for predictors outside evtraj.
+void AddExportCommand(CLI::App& app);
+
+// `evtraj score` (cmd_score.cc): a submission or an online predictor, with the study's scorer.
+void AddScoreCommand(CLI::App& app);
+
+}  // namespace evtraj::app

@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   evtraj::app::AddBaselineCommand(app);
   evtraj::app::AddPredictCommand(app);
   evtraj::app::AddBenchCommand(app);
+  evtraj::app::AddExportCommand(app);
+  evtraj::app::AddScoreCommand(app);
   app.get_formatter()->column_width(40);
 
   try {

@@ -13,6 +13,7 @@
 #include "evtraj/core/learn/trainer.h"
 #include "evtraj/core/util/error.h"
 #include "evtraj/study/options_json.h"
+#include "evtraj/study/score.h"
 #include "stage_util.h"
 #include "stages.h"
 
@@ -47,24 +48,6 @@ json BootstrapJson(const BenchConfig& c) {
           {"level", b.level},
           {"seed", b.seed},
           {"method", b.method == IntervalMethod::kBca ? "bca" : "percentile"}};
-}
-
-json SumsJson(const ClusterSums& s) {
-  return {{"ids", s.ids}, {"squared", s.squared}, {"points", s.points}};
-}
-
-// A predictor's figures on `set` from its predictions: the errors as before, their intervals
-// over throws and the split by window type ("stats"), and per-throw squared-error sums of the
-// spatial and temporal errors ("per_throw") for paired comparisons.
-json ScoreJson(const BenchConfig& c, const WindowSet& set, const std::vector<double>& predictions) {
-  const WindowErrors e = ComputeWindowErrors(set, predictions);
-  const std::vector<int32_t> throws = ThrowOfWindows(set);
-  json out = ErrorsToJson(AggregateErrors(e));
-  out["stats"] =
-      ErrorStatsToJson(SummarizeErrors(e, throws, ClassifyWindows(set), StudyBootstrap(c)));
-  out["per_throw"] = {{"spatial", SumsJson(ClusterErrors(e, ErrorMetric::kSpatialPx, throws))},
-                      {"temporal", SumsJson(ClusterErrors(e, ErrorMetric::kTemporalMs, throws))}};
-  return out;
 }
 
 // The LSTM's score on `set` (original units); {} for an empty set.
