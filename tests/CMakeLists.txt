@@ -107,3 +107,11 @@ set_tests_properties(slurm_ci_study PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 7
 evtraj_test(bench/bad_input LIBS evtraj::core)
 target_compile_definitions(bench_bad_input_test PRIVATE EVTRAJ_BINARY="$<TARGET_FILE:evtraj>")
 add_dependencies(bench_bad_input_test evtraj)
+
+# The open benchmark: .npz files (NumPy checks skipped without python3-numpy), and export ->
+# predict -> score through the evtraj program and the example predictors.
+evtraj_test(core/npz LIBS evtraj::core)
+evtraj_test(bench/open_bench LIBS evtraj::core)
+target_compile_definitions(bench_open_bench_test PRIVATE EVTRAJ_BINARY="$<TARGET_FILE:evtraj>"
+  EVTRAJ_EXAMPLE_BINARY="$<TARGET_FILE:evtraj_example_const_accel>")
+add_dependencies(bench_open_bench_test evtraj evtraj_example_const_accel)
