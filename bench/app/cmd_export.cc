@@ -39,8 +39,9 @@ void AddExportCommand(CLI::App& app) {
   cmd->add_option("--study", a->config, "Bench config of the study (bench/<name>.json) (required)")
       ->required();
   cmd->add_option("--run", a->options.run, "Run label (e.g. spatial_D2_in20_out45) or main");
-  cmd->add_option("--out", a->options.out_dir, "Output folder (new, empty or a previous export) "
-                                               "(required)")
+  cmd->add_option("--out", a->options.out_dir,
+                  "Output folder (new, empty or a previous export) "
+                  "(required)")
       ->required();
   cmd->add_option("--format", a->options.format, "npz (NumPy archives) or csv")
       ->check(CLI::IsMember({"npz", "csv"}));

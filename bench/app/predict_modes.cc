@@ -39,10 +39,10 @@ void ServePredictions(const Seq2SeqModel& model) {
     const std::string type = q.value("type", "");
     json reply;
     if (type == "hello") {
-      EVTRAJ_CHECK(q.value("w_in", 0) == model.shape.w_in && q.value("w_out", 0) == model.shape.w_out,
-                   "predict --serve: the replay asks w_in ", q.value("w_in", 0), " / w_out ",
-                   q.value("w_out", 0), ", the model takes ", model.shape.w_in, " / ",
-                   model.shape.w_out);
+      EVTRAJ_CHECK(
+          q.value("w_in", 0) == model.shape.w_in && q.value("w_out", 0) == model.shape.w_out,
+          "predict --serve: the replay asks w_in ", q.value("w_in", 0), " / w_out ",
+          q.value("w_out", 0), ", the model takes ", model.shape.w_in, " / ", model.shape.w_out);
       reply = {{"ok", true}, {"predictor", "evtraj AsyncPredictor"}};
     } else if (type == "sample") {
       const int64_t id = q.at("trajectory").get<int64_t>();

@@ -100,7 +100,8 @@ int main(int argc, char** argv) {
     const std::filesystem::path dir = argv[1];
     const std::string set = argc == 4 ? argv[3] : "test";
     const nlohmann::json dataset = nlohmann::json::parse(evtraj::ReadFile(dir / "dataset.json"));
-    const std::filesystem::path file = dir / dataset.at("sets").at(set).at("file").get<std::string>();
+    const std::filesystem::path file =
+        dir / dataset.at("sets").at(set).at("file").get<std::string>();
     const evtraj::NpzMembers m = evtraj::ReadNpz(file);
     const evtraj::NpyArray& inputs = evtraj::NpzMember(m, "inputs", file.string());
     const evtraj::NpyArray& targets = evtraj::NpzMember(m, "targets", file.string());

@@ -30,8 +30,7 @@ struct Result {
 // Runs a shell command, capturing stdout and stderr.
 Result Shell(const std::string& command, const fs::path& dir) {
   const fs::path out = dir / "cmd.out", err = dir / "cmd.err";
-  const int status =
-      std::system((command + " > " + out.string() + " 2> " + err.string()).c_str());
+  const int status = std::system((command + " > " + out.string() + " 2> " + err.string()).c_str());
   Result r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = fs::exists(out) ? ReadFile(out) : "";
@@ -76,17 +75,16 @@ class OpenBench : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     WriteFileAtomic(dir_ / "tiny.json", TinyConfig(R"({"enabled": false})"));
-    const std::string common = " --config " + (dir_ / "tiny.json").string() + " --cache " +
-                               (base_ / "cache").string();
-    Result r = Shell(kEvtraj + " bench" + common + " --out " + (dir_ / "results").string() +
-                       " --quiet",
-                   dir_);
+    const std::string common =
+        " --config " + (dir_ / "tiny.json").string() + " --cache " + (base_ / "cache").string();
+    Result r = Shell(
+        kEvtraj + " bench" + common + " --out " + (dir_ / "results").string() + " --quiet", dir_);
     ASSERT_EQ(r.code, 0) << r.err;
     for (const char* format : {"npz", "csv"}) {
       r = Shell(kEvtraj + " export --study " + (dir_ / "tiny.json").string() + " --cache " +
-                  (base_ / "cache").string() + " --run main --quiet --format " + format +
-                  " --out " + (dir_ / (std::string("export_") + format)).string(),
-              dir_);
+                    (base_ / "cache").string() + " --run main --quiet --format " + format +
+                    " --out " + (dir_ / (std::string("export_") + format)).string(),
+                dir_);
       ASSERT_EQ(r.code, 0) << r.err;
     }
   }
@@ -101,8 +99,8 @@ class OpenBench : public ::testing::Test {
                     const fs::path& windows = Export()) {
     const fs::path out = dir_ / ("score_" + name + ".json");
     const Result r = Shell(kEvtraj + " score --windows " + windows.string() + " --predictions " +
-                             predictions.string() + " --name " + name + " --out " + out.string(),
-                         dir_);
+                               predictions.string() + " --name " + name + " --out " + out.string(),
+                           dir_);
     EXPECT_EQ(r.code, 0) << r.err;
     return r.code == 0 ? json::parse(ReadFile(out)) : json();
   }
@@ -110,8 +108,8 @@ class OpenBench : public ::testing::Test {
   // The stderr of a score that must fail.
   static std::string ScoreError(const fs::path& predictions) {
     const Result r = Shell(kEvtraj + " score --windows " + Export().string() + " --predictions " +
-                             predictions.string(),
-                         dir_);
+                               predictions.string(),
+                           dir_);
     EXPECT_EQ(r.code, 1) << "expected an error for " << predictions << ", got: " << r.out;
     return r.err;
   }
@@ -126,9 +124,10 @@ TEST_F(OpenBench, RoundTripGivesTheFiguresOfResultsJson) {
   for (const char* format : {"npz", "csv"}) {
     SCOPED_TRACE(format);
     const fs::path p = dir_ / (std::string("lstm.") + format);
-    const Result r = Shell(kEvtraj + " predict --model " + (Export(format) / "models/lstm_seed1").string() +
-                             " --windows " + Export(format).string() + " --out " + p.string(),
-                         dir_);
+    const Result r =
+        Shell(kEvtraj + " predict --model " + (Export(format) / "models/lstm_seed1").string() +
+                  " --windows " + Export(format).string() + " --out " + p.string(),
+              dir_);
     ASSERT_EQ(r.code, 0) << r.err;
     const json s = Score(p, "lstm", Export(format));
     ASSERT_FALSE(s.is_null());
@@ -182,7 +181,8 @@ TEST_F(OpenBench, ScorerMatchesKnownOffsets) {
   const json& n = d["sets"]["test"]["normalization"];
   std::vector<double> norm = targets;
   for (size_t i = 0; i < norm.size(); ++i)
-    norm[i] = (norm[i] - n["target_mean"][i % 3].get<double>()) / n["target_std"][i % 3].get<double>();
+    norm[i] =
+        (norm[i] - n["target_mean"][i % 3].get<double>()) / n["target_std"][i % 3].get<double>();
   WriteNpz(dir_ / "normalized.npz", {{"window_id", ids},
                                      {"predictions", NpyArray::Float64(shape, norm)},
                                      {"units", NpyArray::String("normalized")}});
@@ -243,13 +243,14 @@ TEST_F(OpenBench, BadSubmissionsGiveClearErrors) {
 
   EXPECT_NE(ScoreError(write("units.npz", ids, targets, full, "m,m,s")).find("units 'm,m,s'"),
             std::string::npos);
-  EXPECT_NE(ScoreError(write("no_units.npz", ids, targets, full, nullptr)).find("no member 'units'"),
-            std::string::npos);
+  EXPECT_NE(
+      ScoreError(write("no_units.npz", ids, targets, full, nullptr)).find("no member 'units'"),
+      std::string::npos);
 
   WriteFileAtomic(dir_ / "header.csv", "window_id,k,x,y,t\n");
   EXPECT_NE(ScoreError(dir_ / "header.csv").find("header 'window_id,k,x,y,t'"), std::string::npos);
-  WriteFileAtomic(dir_ / "k.csv", "window_id,k,x_px,y_px,toa_ms\n" + std::to_string(ids[0]) +
-                                      ",99,1,2,3\n");
+  WriteFileAtomic(dir_ / "k.csv",
+                  "window_id,k,x_px,y_px,toa_ms\n" + std::to_string(ids[0]) + ",99,1,2,3\n");
   EXPECT_NE(ScoreError(dir_ / "k.csv").find(":2: k = 99, expected 1.." + std::to_string(w_out)),
             std::string::npos);
 }
@@ -257,16 +258,16 @@ TEST_F(OpenBench, BadSubmissionsGiveClearErrors) {
 TEST_F(OpenBench, OnlineReplayScoresTheAsyncPredictorAsOffline) {
   const fs::path model = Export() / "models/lstm_seed1";
   ASSERT_EQ(Shell(kEvtraj + " predict --model " + model.string() + " --windows " +
-                    Export().string() + " --out " + (dir_ / "offline.npz").string(),
-                dir_)
+                      Export().string() + " --out " + (dir_ / "offline.npz").string(),
+                  dir_)
                 .code,
             0);
   const json offline = Score(dir_ / "offline.npz", "offline");
   const fs::path out = dir_ / "online.json";
   const Result r = Shell(kEvtraj + " score --quiet --windows " + Export().string() + " --online '" +
-                           kEvtraj + " predict --serve --model " + model.string() +
-                           "' --name online --out " + out.string(),
-                       dir_);
+                             kEvtraj + " predict --serve --model " + model.string() +
+                             "' --name online --out " + out.string(),
+                         dir_);
   ASSERT_EQ(r.code, 0) << r.err;
   const json online = json::parse(ReadFile(out));
   // the async predictor's float path equals PredictWindows to float rounding, no more
@@ -286,8 +287,8 @@ TEST_F(OpenBench, OnlineReplayScoresTheAsyncPredictorAsOffline) {
 TEST_F(OpenBench, OnlineReplayReportsBrokenPredictors) {
   auto online_error = [&](const std::string& command) {
     const Result r = Shell(kEvtraj + " score --quiet --timeout 2 --windows " + Export().string() +
-                             " --online '" + command + "'",
-                         dir_);
+                               " --online '" + command + "'",
+                           dir_);
     EXPECT_EQ(r.code, 1) << command;
     return r.err;
   };
@@ -304,8 +305,8 @@ TEST_F(OpenBench, OnlineReplayReportsBrokenPredictors) {
 
 TEST_F(OpenBench, ExamplePredictorsScoreAndAgree) {
   const Result cpp = Shell(std::string(EVTRAJ_EXAMPLE_BINARY) + " " + Export().string() + " " +
-                             (dir_ / "cpp.npz").string(),
-                         dir_);
+                               (dir_ / "cpp.npz").string(),
+                           dir_);
   ASSERT_EQ(cpp.code, 0) << cpp.err;
   const json c = Score(dir_ / "cpp.npz", "const_accel_cpp");
   const double cpp_rmse = c["score"]["spatial_rmse_px"].get<double>();
@@ -314,9 +315,10 @@ TEST_F(OpenBench, ExamplePredictorsScoreAndAgree) {
 
   const std::string py = NumpyPython();
   if (py.empty()) GTEST_SKIP() << "python3-numpy not installed: the Python example is not scored";
-  const Result r = Shell(py + " " + (fs::path(EVTRAJ_SOURCE_DIR) / "examples/python_const_accel/predict.py").string() +
-                           " " + Export().string() + " " + (dir_ / "py.npz").string(),
-                       dir_);
+  const Result r = Shell(
+      py + " " + (fs::path(EVTRAJ_SOURCE_DIR) / "examples/python_const_accel/predict.py").string() +
+          " " + Export().string() + " " + (dir_ / "py.npz").string(),
+      dir_);
   ASSERT_EQ(r.code, 0) << r.err;
   const json p = Score(dir_ / "py.npz", "const_accel_py");
   // two implementations of one method in two languages: equal to least-squares rounding
@@ -328,10 +330,10 @@ TEST_F(OpenBench, ExamplePredictorsScoreAndAgree) {
 
 TEST_F(OpenBench, ExportIsDeterministicAndNamesItsFiles) {
   const fs::path again = dir_ / "export_again";
-  const Result r = Shell(kEvtraj + " export --quiet --threads 1 --study " +
-                           (dir_ / "tiny.json").string() + " --cache " +
-                           (base_ / "cache").string() + " --out " + again.string(),
-                       dir_);
+  const Result r =
+      Shell(kEvtraj + " export --quiet --threads 1 --study " + (dir_ / "tiny.json").string() +
+                " --cache " + (base_ / "cache").string() + " --out " + again.string(),
+            dir_);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(ReadFile(again / "dataset.json"), ReadFile(Export() / "dataset.json"));
   const json d = Dataset();
@@ -344,16 +346,17 @@ TEST_F(OpenBench, ExportIsDeterministicAndNamesItsFiles) {
   // a tampered file is refused by its hash
   WriteFileAtomic(again / "test.npz", ReadFile(again / "test.npz") + " ");
   const Result t = Shell(kEvtraj + " score --windows " + again.string() + " --predictions " +
-                           (dir_ / "x.npz").string(),
-                       dir_);
+                             (dir_ / "x.npz").string(),
+                         dir_);
   EXPECT_NE(t.err.find("the file changed since the export"), std::string::npos) << t.err;
   // an unknown run lists the study's runs
-  const Result u = Shell(kEvtraj + " export --quiet --study " + (dir_ / "tiny.json").string() +
-                           " --cache " + (base_ / "cache").string() + " --run nope --out " +
-                           (dir_ / "nope").string(),
-                       dir_);
-  EXPECT_NE(u.err.find("no run 'nope' in study openbench_tiny; its runs: main, spatial_D4_in10_out15"),
-            std::string::npos)
+  const Result u =
+      Shell(kEvtraj + " export --quiet --study " + (dir_ / "tiny.json").string() + " --cache " +
+                (base_ / "cache").string() + " --run nope --out " + (dir_ / "nope").string(),
+            dir_);
+  EXPECT_NE(
+      u.err.find("no run 'nope' in study openbench_tiny; its runs: main, spatial_D4_in10_out15"),
+      std::string::npos)
       << u.err;
 }
 
@@ -365,22 +368,22 @@ TEST_F(OpenBench, RecordedSetsAreExportedAndScored) {
                                      R"(", "folds": 2})"));
   const fs::path e = dir_ / "export_recorded";
   Result r = Shell(kEvtraj + " export --quiet --study " + config.string() + " --cache " +
-                     (base_ / "cache").string() + " --out " + e.string(),
-                 dir_);
+                       (base_ / "cache").string() + " --out " + e.string(),
+                   dir_);
   ASSERT_EQ(r.code, 0) << r.err;
   const json d = json::parse(ReadFile(e / "dataset.json"));
-  for (const char* set : {"recorded", "recorded_fold0_train", "recorded_fold0_test",
-                          "recorded_fold1_test"})
+  for (const char* set :
+       {"recorded", "recorded_fold0_train", "recorded_fold0_test", "recorded_fold1_test"})
     EXPECT_TRUE(d["sets"].contains(set)) << set;
   EXPECT_EQ(d["recorded_folds"].size(), 2u);
   r = Shell(kEvtraj + " predict --model " + (e / "models/lstm_seed1").string() + " --windows " +
-              e.string() + " --set recorded --out " + (dir_ / "rec.npz").string(),
-          dir_);
+                e.string() + " --set recorded --out " + (dir_ / "rec.npz").string(),
+            dir_);
   ASSERT_EQ(r.code, 0) << r.err;
   const fs::path out = dir_ / "rec.json";
   r = Shell(kEvtraj + " score --set recorded --windows " + e.string() + " --predictions " +
-              (dir_ / "rec.npz").string() + " --out " + out.string(),
-          dir_);
+                (dir_ / "rec.npz").string() + " --out " + out.string(),
+            dir_);
   ASSERT_EQ(r.code, 0) << r.err;
   const json s = json::parse(ReadFile(out));
   const json ref = json::parse(ReadFile(e / "reference.json"));

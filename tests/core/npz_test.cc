@@ -63,7 +63,8 @@ TEST(Npz, RoundTripsEveryDtypeAndIsDeterministic) {
     EXPECT_EQ(out[i].second.data, in[i].second.data);
   }
   EXPECT_EQ(NpzMember(out, "units", "s").ToText("units"), "px,px,ms");
-  EXPECT_EQ(NpzMember(out, "window_id", "s").ToInt64s("id"), (std::vector<int64_t>{7, -9000000000}));
+  EXPECT_EQ(NpzMember(out, "window_id", "s").ToInt64s("id"),
+            (std::vector<int64_t>{7, -9000000000}));
   EXPECT_DOUBLE_EQ(NpzMember(out, "inputs", "s").ToDoubles("in")[4], 0.4 - 1.0 / 3.0);
   // NumPy's header alignment: data starts at a multiple of 64 bytes
   const std::string npy = EncodeNpy(in[0].second);

@@ -62,13 +62,14 @@ std::string SetCsv(const WindowSet& w, const std::vector<int64_t>& ids,
   std::ostringstream out;
   out.precision(17);
   out << "window_id,trajectory,throw,window_type,sample_index,t_now_us";
-  for (int k = 1; k <= w.w_in; ++k) out << ",in" << k << "_x_px,in" << k << "_y_px,in" << k << "_dt_ms";
+  for (int k = 1; k <= w.w_in; ++k)
+    out << ",in" << k << "_x_px,in" << k << "_y_px,in" << k << "_dt_ms";
   for (int k = 1; k <= w.w_out; ++k)
     out << ",out" << k << "_x_px,out" << k << "_y_px,out" << k << "_toa_ms";
   out << '\n';
   for (size_t i = 0; i < w.size(); ++i) {
-    out << ids[i] << ',' << w.trajectory[i] << ',' << throws[i] << ','
-        << static_cast<int>(types[i]) << ',' << sample_index[i] << ',' << w.t_now_us[i];
+    out << ids[i] << ',' << w.trajectory[i] << ',' << throws[i] << ',' << static_cast<int>(types[i])
+        << ',' << sample_index[i] << ',' << w.t_now_us[i];
     for (int k = 0; k < w.w_in * 3; ++k) out << ',' << w.input(i)[k];
     for (int k = 0; k < w.w_out * 3; ++k) out << ',' << w.target(i)[k];
     out << '\n';
@@ -82,8 +83,8 @@ std::string SamplesCsv(const std::map<int32_t, Track>& samples) {
   out << "trajectory,sample,t_us,u_px,v_px\n";
   for (const auto& [id, track] : samples) {
     for (size_t i = 0; i < track.size(); ++i)
-      out << id << ',' << i << ',' << track[i].t_us << ',' << track[i].u_px << ','
-          << track[i].v_px << '\n';
+      out << id << ',' << i << ',' << track[i].t_us << ',' << track[i].u_px << ',' << track[i].v_px
+          << '\n';
   }
   return out.str();
 }
@@ -169,8 +170,7 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
   if (figure.empty()) {
     std::string list;
     for (const std::string& l : labels) list += (list.empty() ? "" : ", ") + l;
-    Fail("export: no run '", options.run, "' in study ", config.name, "; its runs: main, ",
-         list);
+    Fail("export: no run '", options.run, "' in study ", config.name, "; its runs: main, ", list);
   }
   const RunWindows w = SampleAndWindow(config, tracks, recorded, spec);
   const DatasetOptions dataset = SyntheticDataset(config, spec);
@@ -293,9 +293,9 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
         {"normalization",
          "values are in original units; each set's normalization (training-split mean and "
          "std per channel, as our LSTM trains with) is given beside it"}}},
-      {"window_types", {WindowTypeName(WindowType::kFreeFlight),
-                        WindowTypeName(WindowType::kBounceAhead),
-                        WindowTypeName(WindowType::kBounceInInput)}},
+      {"window_types",
+       {WindowTypeName(WindowType::kFreeFlight), WindowTypeName(WindowType::kBounceAhead),
+        WindowTypeName(WindowType::kBounceInInput)}},
       {"sets", sets_json},
       {"models", models},
       {"stages", {{"simulate", simulated.key.hash}, {"track", tracked.key.hash}}},

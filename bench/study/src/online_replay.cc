@@ -68,16 +68,16 @@ class Child {
     while (done < data.size()) {
       const ssize_t n = write(to_, data.data() + done, data.size() - done);
       if (n < 0 && errno == EINTR) continue;
-      EVTRAJ_CHECK(n > 0, "online replay: the predictor (", command_, ") stopped reading at ",
-                   what, Status());
+      EVTRAJ_CHECK(n > 0, "online replay: the predictor (", command_, ") stopped reading at ", what,
+                   Status());
       done += static_cast<size_t>(n);
     }
   }
 
   // The next line of the predictor's stdout, waiting at most `timeout_s`.
   std::string ReadLine(double timeout_s, const std::string& what) {
-    const auto deadline = std::chrono::steady_clock::now() +
-                          std::chrono::duration<double>(timeout_s);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (true) {
       const size_t nl = buffer_.find('\n');
       if (nl != std::string::npos) {
@@ -106,8 +106,8 @@ class Child {
   void Finish(double timeout_s) {
     close(to_);
     to_ = -1;
-    const auto deadline = std::chrono::steady_clock::now() +
-                          std::chrono::duration<double>(timeout_s);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     int status = 0;
     while (waitpid(pid_, &status, WNOHANG) == 0) {
       EVTRAJ_CHECK(std::chrono::steady_clock::now() < deadline, "online replay: the predictor (",
@@ -127,7 +127,8 @@ class Child {
     int status = 0;
     if (pid_ <= 0 || waitpid(pid_, &status, WNOHANG) != pid_) return "";
     pid_ = -1;
-    if (WIFEXITED(status)) return " (it exited with status " + std::to_string(WEXITSTATUS(status)) + ")";
+    if (WIFEXITED(status))
+      return " (it exited with status " + std::to_string(WEXITSTATUS(status)) + ")";
     return " (it was killed by signal " + std::to_string(WTERMSIG(status)) + ")";
   }
 
@@ -171,9 +172,9 @@ std::map<int32_t, std::vector<Sample>> ParseSamples(const std::string& text,
     long long traj = 0, index = 0, t = 0;
     double u = 0, v = 0;
     char tail = 0;
-    EVTRAJ_CHECK(std::sscanf(row.c_str(), "%lld,%lld,%lld,%lf,%lf%c", &traj, &index, &t, &u, &v,
-                             &tail) == 5,
-                 source, ":", line, ": expected trajectory,sample,t_us,u_px,v_px, got '", row, "'");
+    EVTRAJ_CHECK(
+        std::sscanf(row.c_str(), "%lld,%lld,%lld,%lf,%lf%c", &traj, &index, &t, &u, &v, &tail) == 5,
+        source, ":", line, ": expected trajectory,sample,t_us,u_px,v_px, got '", row, "'");
     std::vector<Sample>& s = out[static_cast<int32_t>(traj)];
     EVTRAJ_CHECK(index == static_cast<long long>(s.size()), source, ":", line, ": sample ", index,
                  " of trajectory ", traj, ", expected ", s.size());
@@ -195,7 +196,8 @@ bool ParseReply(const std::string& line, int w_out, double* out, const std::stri
   const json& p = r["prediction"];
   if (p.is_null()) return false;
   EVTRAJ_CHECK(p.is_array() && p.size() == static_cast<size_t>(w_out), "online replay: reply to ",
-               what, ": \"prediction\" must be null or ", w_out, " points [x_px, y_px, toa_ms], got ",
+               what, ": \"prediction\" must be null or ", w_out,
+               " points [x_px, y_px, toa_ms], got ",
                p.is_array() ? std::to_string(p.size()) + " points" : p.type_name());
   for (int k = 0; k < w_out; ++k) {
     const json& q = p[static_cast<size_t>(k)];
@@ -251,23 +253,15 @@ json ScoreOnline(const fs::path& dir, const std::string& set_name, const std::st
 
   const IgnoreSigpipe ignore_sigpipe;
   Child child(options.command);
-  const json hello = {{"type", "hello"},
-                      {"w_in", w.w_in},
-                      {"w_out", w.w_out},
-                      {"units", "px,px,ms"},
-                      {"set", set_name},
-                      {"trajectories", samples.size()}};
+  const json hello = {{"type", "hello"},     {"w_in", w.w_in},  {"w_out", w.w_out},
+                      {"units", "px,px,ms"}, {"set", set_name}, {"trajectories", samples.size()}};
   child.WriteLine(hello.dump(), "the hello line");
   child.ReadLine(options.timeout_s, "the hello line");
   std::vector<double> reply(per);
   for (const auto& [trajectory, s] : samples) {
     for (size_t i = 0; i < s.size(); ++i) {
-      const json q = {{"type", "sample"},
-                      {"trajectory", trajectory},
-                      {"first", i == 0},
-                      {"sample", i},
-                      {"t_us", s[i].t_us},
-                      {"x_px", s[i].u_px},
+      const json q = {{"type", "sample"}, {"trajectory", trajectory}, {"first", i == 0},
+                      {"sample", i},      {"t_us", s[i].t_us},        {"x_px", s[i].u_px},
                       {"y_px", s[i].v_px}};
       const std::string what =
           "sample " + std::to_string(i) + " of trajectory " + std::to_string(trajectory);

@@ -61,7 +61,8 @@ T ParseField(std::string_view field, const std::string& source, size_t line,
   const char* end = field.data() + field.size();
   const auto [ptr, ec] = std::from_chars(field.data(), end, v);
   EVTRAJ_CHECK(ec == std::errc() && ptr == end && !field.empty(), source, ":", line, ": column ",
-               column, ": '", field, "' is not ", std::is_integral_v<T> ? "an integer" : "a number");
+               column, ": '", field, "' is not ",
+               std::is_integral_v<T> ? "an integer" : "a number");
   return v;
 }
 
@@ -70,9 +71,9 @@ void ParseSetCsv(const std::string& text, const std::string& source, ExportedSet
   WindowSet& w = s->windows;
   const std::vector<std::string_view> lines = Lines(text);
   const size_t columns = 6 + 3 * static_cast<size_t>(w.w_in + w.w_out);
-  EVTRAJ_CHECK(!lines.empty() && SplitCsv(lines[0]).size() == columns, source,
-               ":1: header of ", lines.empty() ? 0 : SplitCsv(lines[0]).size(),
-               " columns, expected ", columns, " (w_in ", w.w_in, ", w_out ", w.w_out, ")");
+  EVTRAJ_CHECK(!lines.empty() && SplitCsv(lines[0]).size() == columns, source, ":1: header of ",
+               lines.empty() ? 0 : SplitCsv(lines[0]).size(), " columns, expected ", columns,
+               " (w_in ", w.w_in, ", w_out ", w.w_out, ")");
   for (size_t l = 1; l < lines.size(); ++l) {
     const std::vector<std::string_view> f = SplitCsv(lines[l]);
     EVTRAJ_CHECK(f.size() == columns, source, ":", l + 1, ": ", f.size(), " columns, expected ",
@@ -106,14 +107,16 @@ std::vector<double> Arrange(const std::vector<int64_t>& ids, std::vector<double>
                " predicted values for ", ids.size(), " window ids, expected ", per,
                " per window (w_out ", w.w_out, " x 3)");
   EVTRAJ_CHECK(units == kOriginalUnits || units == kNormalizedUnits, source, ": units '", units,
-               "', expected '", kOriginalUnits, "' (x px, y px, time of arrival ms: original "
-               "units) or '", kNormalizedUnits,
+               "', expected '", kOriginalUnits,
+               "' (x px, y px, time of arrival ms: original "
+               "units) or '",
+               kNormalizedUnits,
                "' (target channels normalised with the set's training normalisation)");
   const char* channel[] = {"x", "y", "toa"};
   for (size_t r = 0; r < ids.size(); ++r) {
     for (size_t k = 0; k < per; ++k) {
-      EVTRAJ_CHECK(std::isfinite(values[r * per + k]), source, ": window id ", ids[r],
-                   ", point ", k / 3 + 1, ", ", channel[k % 3], ": ", values[r * per + k],
+      EVTRAJ_CHECK(std::isfinite(values[r * per + k]), source, ": window id ", ids[r], ", point ",
+                   k / 3 + 1, ", ", channel[k % 3], ": ", values[r * per + k],
                    " is not a finite number");
     }
   }
@@ -141,8 +144,8 @@ std::vector<double> Arrange(const std::vector<int64_t>& ids, std::vector<double>
     if (++missing_count <= 5) missing += (missing.empty() ? "" : ", ") + std::to_string(set.ids[i]);
   }
   EVTRAJ_CHECK(missing_count == 0, source, ": ", missing_count, " of the ", w.size(),
-               " windows of set '", set.name, "' have no prediction (missing window ids ",
-               missing, missing_count > 5 ? ", ..." : "", ")");
+               " windows of set '", set.name, "' have no prediction (missing window ids ", missing,
+               missing_count > 5 ? ", ..." : "", ")");
   std::vector<double> out(w.size() * per);
   for (size_t i = 0; i < w.size(); ++i)
     std::copy_n(values.begin() + row_of[i] * static_cast<int64_t>(per), per,
@@ -183,7 +186,8 @@ void ReadSubmissionCsv(const fs::path& path, const ExportedSet& set, std::vector
   const std::string source = path.string();
   const std::string text = ReadFile(path);
   const std::vector<std::string_view> lines = Lines(text);
-  EVTRAJ_CHECK(!lines.empty(), source, ": empty file, expected a header window_id,k,x_px,y_px,toa_ms");
+  EVTRAJ_CHECK(!lines.empty(), source,
+               ": empty file, expected a header window_id,k,x_px,y_px,toa_ms");
   if (lines[0] == "window_id,k,x_px,y_px,toa_ms") {
     *units = kOriginalUnits;
   } else if (lines[0] == "window_id,k,x_norm,y_norm,toa_norm") {
@@ -406,8 +410,8 @@ json ScoreSubmission(const fs::path& dir, const std::string& set_name,
 std::string ScoreMarkdown(const json& s) {
   std::string md = "## " + s["predictor"].get<std::string>() + " on " +
                    s["study"].get<std::string>() + " / " + s["run"].get<std::string>() + " / " +
-                   s["set"].get<std::string>() + " (" + std::to_string(s["windows"].get<int64_t>()) +
-                   " windows)\n\n";
+                   s["set"].get<std::string>() + " (" +
+                   std::to_string(s["windows"].get<int64_t>()) + " windows)\n\n";
   md +=
       "| predictor | spatial RMSE px [95% CI] | temporal RMSE ms [95% CI] | free flight px | "
       "bounce ahead px | bounce in input px |\n|---|---|---|---|---|---|\n";

@@ -1,9 +1,9 @@
 #include "evtraj/study/score.h"
 
 #include "aggregate.h"
-#include "stage_util.h"
 #include "evtraj/core/learn/metrics.h"
 #include "evtraj/core/learn/stats.h"
+#include "stage_util.h"
 
 namespace evtraj::study {
 

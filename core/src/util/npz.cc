@@ -109,8 +109,8 @@ NpyArray Make(const char* dtype, std::vector<int64_t> shape, const std::vector<T
   NpyArray a;
   a.dtype = dtype;
   a.shape = std::move(shape);
-  EVTRAJ_CHECK(a.size() == static_cast<int64_t>(values.size()), "NpyArray: shape holds ",
-               a.size(), " elements, ", values.size(), " given");
+  EVTRAJ_CHECK(a.size() == static_cast<int64_t>(values.size()), "NpyArray: shape holds ", a.size(),
+               " elements, ", values.size(), " given");
   a.data.resize(values.size() * sizeof(T));
   // the host is little-endian (x86-64, aarch64), as the '<' dtypes are
   if (!values.empty()) std::memcpy(a.data.data(), values.data(), a.data.size());
@@ -235,7 +235,10 @@ uint32_t Crc32(std::string_view bytes, uint32_t crc) {
   return ~crc;
 }
 
-std::string EncodeNpy(const NpyArray& array) {
+namespace {
+
+// The .npy header of `array` (magic, version, length, dictionary padded to 64 bytes).
+std::string NpyHeader(const NpyArray& array) {
   EVTRAJ_CHECK(array.data.size() == static_cast<size_t>(array.size()) * array.item_bytes(),
                "EncodeNpy: ", array.data.size(), " data bytes for shape of ", array.size(),
                " elements of ", array.item_bytes(), " bytes");
@@ -257,8 +260,12 @@ std::string EncodeNpy(const NpyArray& array) {
   out += '\x01';
   out += '\x00';
   Put16(out, static_cast<uint16_t>(dict.size()));
-  return out + dict + array.data;
+  return out + dict;
 }
+
+}  // namespace
+
+std::string EncodeNpy(const NpyArray& array) { return NpyHeader(array) + array.data; }
 
 NpyArray DecodeNpy(std::string_view bytes, const std::string& source) {
   EVTRAJ_CHECK(bytes.size() >= 10 && bytes.substr(0, 6) == "\x93NUMPY", source,
@@ -308,10 +315,12 @@ std::string EncodeNpz(const NpzMembers& members) {
     EVTRAJ_CHECK(!name.empty() && names.insert(name).second, "EncodeNpz: member name '", name,
                  "' empty or repeated");
     const std::string file = name + ".npy";
-    const std::string data = EncodeNpy(array);
-    EVTRAJ_CHECK(data.size() < 0xFFFFFFFFull && out.size() < 0xFFFFFFFFull, "EncodeNpz: member '",
-                 name, "' of ", data.size(), " bytes: archives over 4 GiB are not written");
-    const uint32_t crc = Crc32(data);
+    // the member's bytes are header + array.data, appended in place (no copy of the data)
+    const std::string header = NpyHeader(array);
+    const uint64_t size = header.size() + array.data.size();
+    EVTRAJ_CHECK(size < 0xFFFFFFFFull && out.size() + size < 0xFFFFFFFFull, "EncodeNpz: member '",
+                 name, "' of ", size, " bytes: archives over 4 GiB are not written (no zip64)");
+    const uint32_t crc = Crc32(array.data, Crc32(header));
     const uint32_t offset = static_cast<uint32_t>(out.size());
     auto common = [&](std::string& h) {
       Put16(h, 20);  // version needed: 2.0
@@ -320,15 +329,16 @@ std::string EncodeNpz(const NpzMembers& members) {
       Put16(h, 0);   // time
       Put16(h, kDosDate);
       Put32(h, crc);
-      Put32(h, static_cast<uint32_t>(data.size()));
-      Put32(h, static_cast<uint32_t>(data.size()));
+      Put32(h, static_cast<uint32_t>(size));
+      Put32(h, static_cast<uint32_t>(size));
       Put16(h, static_cast<uint16_t>(file.size()));
       Put16(h, 0);  // extra length
     };
     Put32(out, kLocalSignature);
     common(out);
     out += file;
-    out += data;
+    out += header;
+    out += array.data;
     Put32(central, kCentralSignature);
     Put16(central, 20);  // version made by: 2.0, MS-DOS attributes
     common(central);
