@@ -2,6 +2,7 @@
 # Scores every method we ship on one study's main run with `evtraj score` and writes
 # results/leaderboard.md (docs/open_benchmark.md). Usage:
 #   scripts/leaderboard.sh [CONFIG=bench/default.json] [CACHE=out/cache] [WORK=out/leaderboard]
+# EXPORT=DIR scores an existing export of CONFIG's main run instead of exporting it again.
 # Needs build/bench/evtraj and build/examples/evtraj_example_const_accel; the Python example
 # needs python3-numpy (its rows are left out with a note when absent).
 set -euo pipefail
@@ -16,8 +17,10 @@ for p in /usr/bin/python3 python3; do
   if "$p" -c 'import numpy' 2>/dev/null; then PY=$p; break; fi
 done
 mkdir -p "$WORK"
-EX="$WORK/export"
-"$EVTRAJ" export --study "$CONFIG" --cache "$CACHE" --run main --out "$EX"
+EX=${EXPORT:-$WORK/export}
+if [ -z "${EXPORT:-}" ]; then
+  "$EVTRAJ" export --study "$CONFIG" --cache "$CACHE" --run main --out "$EX"
+fi
 SETS="test"
 if grep -q '"recorded"' "$EX/dataset.json" && [ -f "$EX/recorded.npz" ]; then SETS="test recorded"; fi
 for set in $SETS; do

@@ -57,6 +57,12 @@ def main():
       "every sweep) is too expensive to rerun on this shared 2-core machine. "
       "`scripts/leaderboard.sh bench/paper.json` produces the same table for it.\n" %
       len(dataset["seeds"]["training"]))
+    w("Our rows (`lstm_seed*`, written by `evtraj predict --windows` and scored as submissions) "
+      "equal the study's own evaluation of the same models (`reference.json`, what results.json "
+      "records) to the last bit. They come from this machine's build (no AVX-512): against the "
+      "committed `results/default/results.json` (an AVX-512 build) constant velocity is "
+      "identical, the ballistic fit equal to 1e-15 and the LSTMs, retrained, differ by "
+      "floating-point rounding amplified by training (mean 4.98 px here, 5.03 px there).\n")
     for set_name, title in (("test", "Synthetic test split"),
                             ("recorded", "Recorded trajectories (sim-to-real: trained on synthetic)")):
         if set_name not in ref:

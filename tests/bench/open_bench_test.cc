@@ -391,5 +391,25 @@ TEST_F(OpenBench, RecordedSetsAreExportedAndScored) {
   EXPECT_EQ(s["score"]["stats"], ref["recorded"]["lstm_seed1"]["stats"]);
 }
 
+TEST_F(OpenBench, EveryRunOfTheStudyExportsItsWindows) {
+  // spatial and fixed-rate runs alike, with the window counts the study trained and tested on
+  const json results = ResultsJson();
+  for (const auto& [label, run] : results["runs"].items()) {
+    SCOPED_TRACE(label);
+    const fs::path e = dir_ / ("run_" + label);
+    const Result r = Shell(
+        kEvtraj + " export --quiet --no-reference --study " + (dir_ / "tiny.json").string() +
+            " --cache " + (base_ / "cache").string() + " --run " + label + " --out " + e.string(),
+        dir_);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json d = json::parse(ReadFile(e / "dataset.json"));
+    EXPECT_EQ(d["run"]["label"], label);
+    for (const char* set : {"train", "validation", "test"})
+      EXPECT_EQ(d["sets"][set]["windows"], run["windows"][set]) << set;
+    EXPECT_FALSE(fs::exists(e / "reference.json"));
+    EXPECT_TRUE(d["models"].empty());
+  }
+}
+
 }  // namespace
 }  // namespace evtraj
