@@ -349,6 +349,24 @@ TEST_F(OpenBench, ExportIsDeterministicAndNamesItsFiles) {
                              (dir_ / "x.npz").string(),
                          dir_);
   EXPECT_NE(t.err.find("the file changed since the export"), std::string::npos) << t.err;
+  // exporting over an export replaces it whole: none of the old files stays behind
+  const Result csv = Shell(kEvtraj + " export --quiet --no-reference --format csv --study " +
+                               (dir_ / "tiny.json").string() + " --cache " +
+                               (base_ / "cache").string() + " --out " + again.string(),
+                           dir_);
+  ASSERT_EQ(csv.code, 0) << csv.err;
+  EXPECT_TRUE(fs::exists(again / "test.csv"));
+  EXPECT_FALSE(fs::exists(again / "test.npz"));
+  EXPECT_FALSE(fs::exists(again / "reference.json"));
+  EXPECT_FALSE(fs::exists(again / "models"));
+  // a folder that holds something else is refused
+  fs::create_directories(dir_ / "other");
+  WriteFileAtomic(dir_ / "other" / "notes.txt", "mine");
+  const Result other =
+      Shell(kEvtraj + " export --quiet --study " + (dir_ / "tiny.json").string() + " --cache " +
+                (base_ / "cache").string() + " --out " + (dir_ / "other").string(),
+            dir_);
+  EXPECT_NE(other.err.find("not empty and holds no export"), std::string::npos) << other.err;
   // an unknown run lists the study's runs
   const Result u =
       Shell(kEvtraj + " export --quiet --study " + (dir_ / "tiny.json").string() + " --cache " +

@@ -136,8 +136,25 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
     EVTRAJ_CHECK(fs::is_empty(out) || fs::exists(out / kDatasetFile), out.string(),
                  ": not empty and holds no export (", kDatasetFile,
                  "); give an empty or new folder");
-    // the old export is incomplete from here on: dataset.json, written last, marks a whole one
-    fs::remove(out / kDatasetFile);
+    // the old export is incomplete from here on: dataset.json, written last, marks a whole one;
+    // its files go too, so none of them outlives it unlisted
+    if (fs::exists(out / kDatasetFile)) {
+      json old;
+      try {
+        old = json::parse(ReadFile(out / kDatasetFile));
+      } catch (const json::exception&) {
+        // unreadable: only dataset.json itself is known to be ours
+      }
+      fs::remove(out / kDatasetFile);
+      if (old.is_object() && old.contains("files") && old["files"].is_object()) {
+        for (const auto& [name, f] : old["files"].items()) {
+          // names of our own making only: no path that leaves the folder
+          if (name.find("..") == std::string::npos && !name.empty() && name[0] != '/')
+            fs::remove(out / name);
+        }
+      }
+      fs::remove_all(out / "models");
+    }
   }
   fs::create_directories(out);
 
