@@ -96,6 +96,11 @@ def main():
                 by_type(st, "free_flight"), by_type(st, "bounce_ahead"),
                 by_type(st, "bounce_in_input"), verdict(sc, "lstm") if sc else "–",
                 verdict(sc, "ballistic") if sc else "–"))
+    w("\nThe constant-acceleration examples (`examples/`, the same method in Python and C++: "
+      "equal rows) fit quadratics to each window's last 10 samples, about 20 px of arc at D = 2 "
+      "px; that acceleration, extrapolated over 45 samples (about 200 ms) and through bounces, "
+      "does worse than constant velocity. They show the submission format in two languages; "
+      "they are not meant to compete.")
     online = os.path.join(work, "test-online.json")
     if os.path.exists(online):
         with open(online) as f:
