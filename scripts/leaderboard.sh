@@ -43,5 +43,9 @@ done
 first=$(ls -d "$EX"/models/lstm_seed* | head -1)
 "$EVTRAJ" score --windows "$EX" --online "$EVTRAJ predict --serve --model $first" \
   --name "online_$(basename "$first")" --out "$WORK/test-online.json" > /dev/null
+if [ -n "$PY" ]; then
+  "$EVTRAJ" score --windows "$EX" --online "$PY examples/python_const_accel/online.py" \
+    --name const_accel_py_online --out "$WORK/test-online_py.json" > /dev/null
+fi
 python3 scripts/leaderboard_table.py "$EX" "$WORK" "$CONFIG" > results/leaderboard.md
 echo "leaderboard: results/leaderboard.md"

@@ -101,18 +101,22 @@ def main():
       "px; that acceleration, extrapolated over 45 samples (about 200 ms) and through bounces, "
       "does worse than constant velocity. They show the submission format in two languages; "
       "they are not meant to compete.")
-    online = os.path.join(work, "test-online.json")
-    if os.path.exists(online):
-        with open(online) as f:
+    onlines = sorted(glob.glob(os.path.join(work, "test-online*.json")))
+    if onlines:
+        w("\n## Asynchronous query latency (online replay, `evtraj score --online`)\n")
+        w("One query per test sample over the predictor's stdin/stdout; wall time per query, pipe "
+          "and JSON included (a shared, loaded machine: read these as upper bounds). Online "
+          "scores equal the offline ones (the LSTM's to float rounding: its asynchronous path "
+          "runs in float; the Python example's exactly).\n")
+        w("| predictor | queries | median µs | p90 µs | p99 µs | max µs | spatial RMSE px online |")
+        w("|---|---|---|---|---|---|---|")
+    for path in onlines:
+        with open(path) as f:
             o = json.load(f)
         l = o["latency_us"]
-        w("\n## Asynchronous query latency (online replay, `evtraj score --online`)\n")
-        w("`%s`: %d queries (one per test sample) over stdin/stdout; wall time per query, pipe "
-          "and JSON included: median %.0f µs, p90 %.0f µs, p99 %.0f µs, max %.0f µs (a shared, "
-          "loaded machine: read these as upper bounds). Its spatial RMSE online, %.6f px, "
-          "equals the offline one to float rounding.\n" % (
-              o["predictor"], l["count"], l["median"], l["p90"], l["p99"], l["max"],
-              o["score"]["spatial_rmse_px"]))
+        w("| %s | %d | %.0f | %.0f | %.0f | %.0f | %.6f |" % (
+            o["predictor"], l["count"], l["median"], l["p90"], l["p99"], l["max"],
+            o["score"]["spatial_rmse_px"]))
     w("\n## How to add a row\n")
     w("1. `build/bench/evtraj export --study %s --run main --out EX` (after `evtraj bench "
       "--config %s`, nothing is retrained); check that `EX/dataset.json` has the hash above." %

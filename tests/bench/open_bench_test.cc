@@ -326,6 +326,18 @@ TEST_F(OpenBench, ExamplePredictorsScoreAndAgree) {
     EXPECT_NEAR(p["score"][m].get<double>(), c["score"][m].get<double>(),
                 1e-6 * c["score"][m].get<double>())
         << m;
+  // the same Python predictor online: its inputs rebuilt from the replayed samples are the
+  // exported windows bit for bit, so the figures are the offline ones exactly
+  const fs::path out = dir_ / "py_online.json";
+  const Result o =
+      Shell(kEvtraj + " score --quiet --windows " + Export().string() + " --online '" + py + " " +
+                (fs::path(EVTRAJ_SOURCE_DIR) / "examples/python_const_accel/online.py").string() +
+                "' --name const_accel_py_online --out " + out.string(),
+            dir_);
+  ASSERT_EQ(o.code, 0) << o.err;
+  const json online = json::parse(ReadFile(out));
+  EXPECT_EQ(online["score"]["stats"], p["score"]["stats"]);
+  EXPECT_EQ(online["score"]["spatial_rmse_px"], p["score"]["spatial_rmse_px"]);
 }
 
 TEST_F(OpenBench, ExportIsDeterministicAndNamesItsFiles) {
