@@ -110,4 +110,7 @@ if(EVTRAJ_BUILD_BENCHMARKS)
   add_executable(evtraj_bench_emulator micro/emulator_benchmark.cc)
   target_link_libraries(evtraj_bench_emulator PRIVATE evtraj::emulator evtraj::sim benchmark::benchmark evtraj_warnings)
   target_compile_definitions(evtraj_bench_emulator PRIVATE EVTRAJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # open benchmark: .npz bytes/s encoded (with CRC-32) and decoded
+  add_executable(evtraj_bench_npz micro/npz_benchmark.cc)
+  target_link_libraries(evtraj_bench_npz PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
 endif()
