@@ -26,6 +26,7 @@ evtraj_core_group(util
     src/util/json.cc
     src/util/json_fields.cc
     src/util/ks_test.cc
+    src/util/npz.cc
     src/util/parallel_for.cc
     src/util/progress.cc
     src/util/quantile.cc
