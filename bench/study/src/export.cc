@@ -204,7 +204,7 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
   if (!recorded.empty()) {
     sets.push_back({"recorded", &w.recorded_all, {}});
     for (int32_t id : w.recorded_all.trajectory)
-      sets.back().samples.emplace(id, w.recorded_sampled.at(static_cast<size_t>(id)));
+      sets.back().samples.emplace(id, w.recorded_sampled.at(static_cast<size_t>(id / 2)));
     for (size_t k = 0; k < w.recorded_folds.size(); ++k) {
       const Dataset& f = w.recorded_folds[k];
       folds.push_back({{"fold", k},

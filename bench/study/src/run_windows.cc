@@ -75,7 +75,11 @@ RunWindows SampleAndWindow(const BenchConfig& c, const std::vector<Track>& track
   if (!recorded.empty()) {
     const DatasetOptions d = RecordedDataset(c, run);
     w.recorded_sampled = SampleTracks(recorded, sampler);
-    w.recorded_all = MakeWindows(w.recorded_sampled, d.windows);
+    // ids 2 i as BuildDataset gives throw i (2 i + 1 is its flip): the statistics group windows
+    // by id / 2, so consecutive ids would pair two different recorded throws into one cluster
+    std::vector<int32_t> ids(w.recorded_sampled.size());
+    for (size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<int32_t>(2 * i);
+    w.recorded_all = MakeWindows(w.recorded_sampled, d.windows, ids);
     for (const Split& fold : KFoldThrows(recorded.size(), RecordedFolds(c))) {
       // a fold whose training throws give no window (windows longer than the recorded
       // trajectories) stays empty: its stages report it as skipped
