@@ -50,6 +50,7 @@ evtraj_core_group(track
   DEPS evtraj::core_events
   SOURCES
     src/track/com_tracker.cc
+    src/track/fidelity_table.cc
     src/track/rates.cc
     src/track/recorded.cc
     src/track/sampler.cc

@@ -10,6 +10,7 @@
 
 #include "app/commands.h"
 #include "evtraj/calib/calibrate.h"
+#include "evtraj/core/track/fidelity_table.h"
 #include "evtraj/core/track/recorded.h"
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
@@ -29,6 +30,8 @@ struct CalibrateArgs {
   fs::path only_path;
   fs::path report_path;
   fs::path compare_dir;
+  fs::path compare_tracks_dir;
+  double compare_d_px = 2;
   std::string name;
   calib::CalibrationOptions options;
 };
@@ -70,6 +73,40 @@ void PrintStats(const char* label, const nlohmann::ordered_json& s) {
   std::fprintf(stderr, "\n");
 }
 
+// The trajectory CSVs of a directory (tracker output, or ground truth: ball 0 in view), in name
+// order.
+std::vector<Track> ReadTrackDir(const fs::path& dir) {
+  EVTRAJ_CHECK(fs::is_directory(dir), dir.string(), ": not a directory of track CSVs");
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.starts_with("trajectory_") && n.ends_with(".csv")) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  EVTRAJ_CHECK(!files.empty(), dir.string(), ": no trajectory_*.csv files");
+  std::vector<Track> out;
+  for (const fs::path& f : files) out.push_back(ReadTrack(f, 0, /*in_view_only=*/true));
+  return out;
+}
+
+// The report's fidelity table of tracker output vs the recorded throws, one row a line.
+void PrintFidelity(const nlohmann::json& table) {
+  auto cell = [](const nlohmann::json& d) {
+    if (d["n"].get<size_t>() == 0) return std::string("-");
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.4g [%.4g, %.4g] (%zu)", d["median"].get<double>(),
+                  d["p10"].get<double>(), d["p90"].get<double>(), d["n"].get<size_t>());
+    return std::string(buf);
+  };
+  std::printf("| statistic | synthetic | recorded | KS p |\n|---|---|---|---|\n");
+  for (const nlohmann::json& r : table["rows"]) {
+    std::string name = r["statistic"].get<std::string>();
+    if (!r["unit"].get<std::string>().empty()) name += " (" + r["unit"].get<std::string>() + ")";
+    std::printf("| %s | %s | %s | %.3g |\n", name.c_str(), cell(r["synthetic"]).c_str(),
+                cell(r["recorded"]).c_str(), r["ks_p"].get<double>());
+  }
+}
+
 void Run(const CalibrateArgs& a) {
   EVTRAJ_CHECK(a.exclude_path.empty() || a.only_path.empty(),
                "calibrate: --exclude and --only are exclusive; give one list");
@@ -78,6 +115,14 @@ void Run(const CalibrateArgs& a) {
   Select(a, &tracks, &names);
   EVTRAJ_CHECK(!tracks.empty(), "calibrate: no recorded trajectory left after --exclude/--only");
 
+  if (!a.compare_tracks_dir.empty()) {
+    // the study report's fidelity table: tracker output vs the (selected) recorded throws
+    const nlohmann::json table =
+        FidelityTableJson(ReadTrackDir(a.compare_tracks_dir), tracks, a.compare_d_px);
+    if (!a.report_path.empty()) WriteFileAtomic(a.report_path, table.dump(2) + "\n");
+    PrintFidelity(table);
+    return;
+  }
   if (!a.compare_dir.empty()) {
     // shape statistics only: recorded vs the ground truth of a SIMDIR
     std::vector<Track> sim;
@@ -110,7 +155,8 @@ void Run(const CalibrateArgs& a) {
   const calib::FittedDistributions dist = calib::SummarizeFits(scene, result, a.options);
   const std::string name = a.name.empty() ? scene.name + "_calibrated" : a.name;
   const std::string out_text =
-      calib::CalibratedSceneJson(scene_text, a.scene_path.string(), result, dist, name);
+      calib::CalibratedSceneJson(scene_text, a.scene_path.string(), result, dist, name,
+                                 a.options.write_fitted_throws);
   // the written scene must load
   scene::ParseScene(out_text, a.out_path.string());
   WriteFileAtomic(a.out_path, out_text);
@@ -180,11 +226,24 @@ void AddCalibrateCommand(CLI::App& app) {
                   "depth trade off; keep it tight when the scene's focal is known)");
   cmd->add_option("--huber-px", a->options.huber_px, "Huber loss scale, px");
   cmd->add_flag(
+      "--independent-throws", [a](int64_t) { a->options.write_fitted_throws = false; },
+      "write only independent ranges of the throw state and bounce distributions, not the "
+      "fitted throws (their joint distribution)");
+  cmd->add_flag(
       "--fixed-camera", [a](int64_t) { a->options.fit_camera = false; },
       "keep the scene's camera (fit throws only)");
   cmd->add_option("--compare", a->compare_dir,
                   "instead of calibrating: shape statistics (apex ratio, gravity per arc, bounce "
                   "line, bounces, duration) of the recorded throws vs a SIMDIR's ground truth");
+  auto* compare_tracks = cmd->add_option(
+      "--compare-tracks", a->compare_tracks_dir,
+      "instead of calibrating: the study report's fidelity table (KS tests of duration, bounces, "
+      "bounce line, gravity, apex ratio, jitter, rate and spacing) of a directory of tracker "
+      "output (evtraj track --out DIR) vs the recorded throws");
+  cmd->add_option("--compare-d", a->compare_d_px,
+                  "with --compare-tracks: the spatial step D of the sampled rows, px")
+      ->check(CLI::PositiveNumber);
+  compare_tracks->excludes("--compare");
   cmd->add_flag("--quiet", a->options.quiet, "no progress lines on stderr");
   cmd->callback([a]() { Run(*a); });
 }

@@ -447,6 +447,13 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
   return result;
 }
 
+double SilvermanKernelScale(int dims, int n) {
+  EVTRAJ_CHECK(dims >= 1 && n >= 1, "SilvermanKernelScale: dims = ", dims, ", n = ", n,
+               ", expected both >= 1");
+  const double e = 1.0 / (dims + 4);
+  return std::pow(4.0 / (dims + 2), e) * std::pow(static_cast<double>(n), -e);
+}
+
 SampleStats Describe(const std::vector<double>& values) {
   SampleStats s;
   s.count = static_cast<int64_t>(values.size());
@@ -491,6 +498,12 @@ FittedDistributions SummarizeFits(const scene::SceneModel& scene, const Calibrat
     const Eigen::Vector3d p = p0 + v0 * ts - Eigen::Vector3d(0, 0, 0.5 * c.gravity_mps2 * ts * ts);
     const Eigen::Vector3d v = v0 - Eigen::Vector3d(0, 0, c.gravity_mps2 * ts);
     for (int a = 0; a < 3; ++a) ps[a].push_back(p[a]), vs[a].push_back(v[a]);
+    FittedDistributions::State state{p, v, {}, {}};
+    for (int k = 0; k < f.measured_bounces && k < kModelBounces; ++k) {
+      state.restitution.push_back(f.params[6 + k]);
+      state.tangential_loss.push_back(f.params[6 + kModelBounces + k]);
+    }
+    out.states.push_back(std::move(state));
   }
   out.restitution = Describe(e_all);
   out.tangential_loss = Describe(l_all);
@@ -531,7 +544,7 @@ double Round(double x, double unit) { return std::round(x / unit) * unit; }
 
 std::string CalibratedSceneJson(const std::string& scene_json, const std::string& source,
                                 const CalibrationResult& result, const FittedDistributions& dist,
-                                const std::string& name) {
+                                const std::string& name, bool write_fitted_throws) {
   nlohmann::ordered_json j;
   try {
     j = nlohmann::ordered_json::parse(scene_json);
@@ -583,6 +596,29 @@ std::string CalibratedSceneJson(const std::string& scene_json, const std::string
   };
   jt["bounce_restitution"] = truncated(dist.restitution, 0, 1);
   jt["bounce_tangential_loss"] = truncated(dist.tangential_loss, -1, 1);
+  if (write_fitted_throws && !dist.states.empty()) {
+    // the joint distribution: every fitted throw, resampled with a small kernel (scene.h)
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    auto coefficients = [](const std::vector<double>& x, double lo, double hi) {
+      nlohmann::ordered_json a = nlohmann::ordered_json::array();
+      for (double c : x) a.push_back(Round(std::clamp(c, lo, hi), 1e-4));
+      return a;
+    };
+    for (const FittedDistributions::State& st : dist.states) {
+      nlohmann::ordered_json t;
+      t["position_m"] = {Round(st.position_m.x(), 1e-5), Round(st.position_m.y(), 1e-5),
+                         Round(st.position_m.z(), 1e-5)};
+      t["velocity_mps"] = {Round(st.velocity_mps.x(), 1e-5), Round(st.velocity_mps.y(), 1e-5),
+                           Round(st.velocity_mps.z(), 1e-5)};
+      t["restitution"] = coefficients(st.restitution, 0, 1);
+      t["tangential_loss"] = coefficients(st.tangential_loss, -1, 1);
+      list.push_back(t);
+    }
+    jt["fitted_throws"] = {
+        {"kernel_scale",
+         Round(SilvermanKernelScale(6, static_cast<int>(dist.states.size())), 1e-4)},
+        {"throws", list}};
+  }
   return j.dump(2) + "\n";
 }
 

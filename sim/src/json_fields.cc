@@ -149,6 +149,24 @@ std::vector<double> Fields::Numbers(const std::string& key, size_t count, Interv
   return out;
 }
 
+std::vector<double> Fields::NumberArray(const std::string& key, size_t max_count, Interval range,
+                                        const std::string& what) {
+  const std::string element = range.ToString() + " (" + what + ")";
+  const std::string expected =
+      ::evtraj::detail::Concat("an array of at most ", max_count, " numbers, each ", element);
+  const json& v = Get(key, json::value_t::array, expected);
+  if (v.size() > max_count) Bad(PathOf(key), v, expected);
+  std::vector<double> out;
+  for (size_t i = 0; i < v.size(); ++i) {
+    const std::string element_path = ::evtraj::detail::Concat(PathOf(key), "/", i);
+    if (!v[i].is_number()) Bad(element_path, v[i], element);
+    const double x = v[i].get<double>();
+    if (!std::isfinite(x) || !range.Contains(x)) Bad(element_path, v[i], element);
+    out.push_back(x);
+  }
+  return out;
+}
+
 Eigen::Vector3d Fields::Vector3(const std::string& key, Interval range, const std::string& what) {
   const auto v = Numbers(key, 3, range, what);
   return {v[0], v[1], v[2]};

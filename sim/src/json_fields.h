@@ -50,6 +50,9 @@ class Fields {
   Eigen::Vector3d Vector3(const std::string& key, Interval range, const std::string& what);
   std::vector<double> Numbers(const std::string& key, size_t count, Interval range,
                               const std::string& what);
+  // An array of at most `max_count` numbers (possibly empty), each finite and in `range`.
+  std::vector<double> NumberArray(const std::string& key, size_t max_count, Interval range,
+                                  const std::string& what);
   // An array of integers of any length, each in [lo, hi].
   std::vector<int64_t> IntegerArray(const std::string& key, int64_t lo, int64_t hi,
                                     const std::string& what);

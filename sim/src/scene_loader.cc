@@ -1,5 +1,6 @@
 // LoadScene / ParseScene: scenes/*.json to SceneModel, validating every field (scenes/README.md
 // documents them).
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -137,6 +138,64 @@ TruncatedNormal ReadTruncatedNormal(Fields f, double lo, double hi, const std::s
   return d;
 }
 
+// Per bounce index: mean and sample standard deviation of the values the throws list for it.
+void BounceMoments(const std::vector<FittedThrow>& throws,
+                   std::vector<double> FittedThrow::*values, std::vector<double>* mean,
+                   std::vector<double>* stddev) {
+  for (size_t k = 0;; ++k) {
+    double sum = 0, squares = 0;
+    int n = 0;
+    for (const FittedThrow& t : throws) {
+      if ((t.*values).size() <= k) continue;
+      sum += (t.*values)[k];
+      ++n;
+    }
+    if (n == 0) return;
+    const double m = sum / n;
+    for (const FittedThrow& t : throws)
+      if ((t.*values).size() > k) squares += ((t.*values)[k] - m) * ((t.*values)[k] - m);
+    mean->push_back(m);
+    stddev->push_back(n > 1 ? std::sqrt(squares / (n - 1)) : 0.0);
+  }
+}
+
+FittedThrows ReadFittedThrows(Fields f) {
+  FittedThrows d;
+  d.kernel_scale = f.Number("kernel_scale", Between(0, 10),
+                            "kernel width of the smoothed bootstrap, in units of the fitted spread");
+  for (Fields& t : f.Objects("throws", 1)) {
+    FittedThrow x;
+    x.position_m = t.Vector3("position_m", AnyFinite(), "fitted start position, metres");
+    x.velocity_mps = t.Vector3("velocity_mps", AnyFinite(), "fitted start velocity, m/s");
+    x.restitution =
+        t.NumberArray("restitution", 1000, Between(0, 1), "fitted restitution of each bounce");
+    x.tangential_loss = t.NumberArray("tangential_loss", 1000, Between(-1, 1),
+                                      "fitted tangential loss of each bounce");
+    t.Finish();
+    d.throws.push_back(std::move(x));
+  }
+  f.Finish();
+  // the state's mean and a square root of its covariance (eigen-decomposition: the covariance
+  // may be singular, e.g. every throw starts at the same x)
+  const auto n = static_cast<double>(d.throws.size());
+  std::vector<Eigen::Matrix<double, 6, 1>> states;
+  for (const FittedThrow& t : d.throws) {
+    Eigen::Matrix<double, 6, 1> s;
+    s << t.position_m, t.velocity_mps;
+    states.push_back(s);
+    d.state_mean += s / n;
+  }
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const auto& s : states) cov += (s - d.state_mean) * (s - d.state_mean).transpose();
+  if (states.size() > 1) cov /= n - 1;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(cov);
+  d.state_sqrt_cov =
+      eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  BounceMoments(d.throws, &FittedThrow::restitution, &d.restitution_mean, &d.restitution_std);
+  BounceMoments(d.throws, &FittedThrow::tangential_loss, &d.loss_mean, &d.loss_std);
+  return d;
+}
+
 ThrowDistribution ReadThrow(Fields f) {
   ThrowDistribution t;
   t.position_m = ReadRange(f.Object("position_m"), "the start position, metres");
@@ -159,6 +218,23 @@ ThrowDistribution ReadThrow(Fields f) {
       f.Integer("max_bounces", t.min_bounces, 1000, "most accepted table bounces, >= min_bounces"));
   t.max_attempts = static_cast<int>(
       f.Integer("max_attempts", 1, 1'000'000, "throws drawn per trajectory before giving up"));
+  if (f.Has("fitted_throws")) {
+    t.has_fitted_throws = true;
+    t.fitted_throws = ReadFittedThrows(f.Object("fitted_throws"));
+    // a throw's listed coefficients are truncated to the bounce distribution's bounds, which
+    // also serves the bounces it does not list
+    const auto& throws = t.fitted_throws.throws;
+    for (size_t i = 0; i < throws.size(); ++i) {
+      EVTRAJ_CHECK(throws[i].restitution.empty() || t.has_bounce_restitution, f.source(), ": ",
+                   f.PathOf("fitted_throws"), "/throws/", i,
+                   "/restitution: found a list without /throw_distribution/bounce_restitution; "
+                   "expected bounce_restitution to be given too");
+      EVTRAJ_CHECK(throws[i].tangential_loss.empty() || t.has_bounce_tangential_loss, f.source(),
+                   ": ", f.PathOf("fitted_throws"), "/throws/", i,
+                   "/tangential_loss: found a list without "
+                   "/throw_distribution/bounce_tangential_loss; expected it to be given too");
+    }
+  }
   f.Finish();
   return t;
 }

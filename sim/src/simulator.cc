@@ -194,6 +194,49 @@ struct BallTrack {
 };
 }  // namespace
 
+namespace {
+// A start state by the smoothed bootstrap of scene::FittedThrows; returns the fitted throw picked.
+const scene::FittedThrow& DrawFittedState(const scene::FittedThrows& f, Rng& rng, BallThrow* b) {
+  const scene::FittedThrow& t = f.throws[rng.Below(f.throws.size())];
+  Eigen::Matrix<double, 6, 1> z;
+  for (int i = 0; i < 6; ++i) z[i] = rng.Normal();
+  Eigen::Matrix<double, 6, 1> s;
+  s << t.position_m, t.velocity_mps;
+  const double h = f.kernel_scale;
+  s = f.state_mean + (s - f.state_mean + h * (f.state_sqrt_cov * z)) / std::sqrt(1 + h * h);
+  b->position_m = s.head<3>();
+  b->velocity_mps = s.tail<3>();
+  return t;
+}
+
+// Bounce k's coefficient: the picked throw's measured one (or, if it has none for k, that of a
+// random fitted throw that has), smoothed as the state is and clamped to the distribution's
+// bounds; the truncated normal when no fitted throw measured bounce k.
+double DrawFittedBounce(const scene::FittedThrows& f, const scene::FittedThrow& picked,
+                        std::vector<double> scene::FittedThrow::*values,
+                        const std::vector<double>& mean, const std::vector<double>& stddev,
+                        const scene::TruncatedNormal& fallback, size_t k, Rng& rng) {
+  if (k >= mean.size()) return DrawTruncated(fallback, rng);
+  const scene::FittedThrow* from = &picked;
+  if ((picked.*values).size() <= k) {
+    size_t having = 0;
+    for (const scene::FittedThrow& t : f.throws) having += (t.*values).size() > k;
+    size_t j = rng.Below(having);
+    for (const scene::FittedThrow& t : f.throws) {
+      if ((t.*values).size() <= k) continue;
+      if (j-- == 0) {
+        from = &t;
+        break;
+      }
+    }
+  }
+  const double h = f.kernel_scale;
+  const double x =
+      mean[k] + ((from->*values)[k] - mean[k] + h * stddev[k] * rng.Normal()) / std::sqrt(1 + h * h);
+  return std::clamp(x, fallback.min, fallback.max);
+}
+}  // namespace
+
 ThrowState DrawThrow(const SceneModel& scene, Rng& rng) {
   const scene::ThrowDistribution& d = scene.throw_distribution;
   auto draw = [&rng](const scene::Range3& r) {
@@ -202,19 +245,37 @@ ThrowState DrawThrow(const SceneModel& scene, Rng& rng) {
     return v;
   };
   ThrowState out(scene.balls.size());
-  for (BallThrow& b : out) {
-    b.position_m = draw(d.position_m);
-    b.velocity_mps = draw(d.velocity_mps);
+  // the fitted throw each ball drew from (its bounces follow it)
+  std::vector<const scene::FittedThrow*> picked(out.size(), nullptr);
+  for (size_t i = 0; i < out.size(); ++i) {
+    BallThrow& b = out[i];
+    if (d.has_fitted_throws) {
+      picked[i] = &DrawFittedState(d.fitted_throws, rng, &b);
+    } else {
+      b.position_m = draw(d.position_m);
+      b.velocity_mps = draw(d.velocity_mps);
+    }
     b.spin_radps = draw(d.spin_radps);
   }
-  for (BallThrow& b : out) {
+  const scene::FittedThrows& f = d.fitted_throws;
+  for (size_t i = 0; i < out.size(); ++i) {
+    BallThrow& b = out[i];
     if (d.has_bounce_restitution) {
       for (int k = 0; k < kDrawnBounces; ++k)
-        b.bounce_restitution.push_back(DrawTruncated(d.bounce_restitution, rng));
+        b.bounce_restitution.push_back(
+            picked[i] != nullptr
+                ? DrawFittedBounce(f, *picked[i], &scene::FittedThrow::restitution,
+                                   f.restitution_mean, f.restitution_std, d.bounce_restitution, k,
+                                   rng)
+                : DrawTruncated(d.bounce_restitution, rng));
     }
     if (d.has_bounce_tangential_loss) {
       for (int k = 0; k < kDrawnBounces; ++k)
-        b.bounce_tangential_loss.push_back(DrawTruncated(d.bounce_tangential_loss, rng));
+        b.bounce_tangential_loss.push_back(
+            picked[i] != nullptr
+                ? DrawFittedBounce(f, *picked[i], &scene::FittedThrow::tangential_loss,
+                                   f.loss_mean, f.loss_std, d.bounce_tangential_loss, k, rng)
+                : DrawTruncated(d.bounce_tangential_loss, rng));
     }
   }
   return out;

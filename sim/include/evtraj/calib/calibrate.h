@@ -58,6 +58,10 @@ struct CalibrationOptions {
   double min_time_after_bounce_s = 0.06;
   // Throws with a final RMSE above this (px) are left out of the fitted distributions. Default 3.
   double max_rmse_for_distributions_px = 3.0;
+  // Write the fitted throws themselves (`fitted_throws`: the joint distribution, drawn by a
+  // smoothed bootstrap) into the calibrated scene. false: only the independent ranges and bounce
+  // distributions (the behaviour before). Default true.
+  bool write_fitted_throws = true;
   // No progress lines on stderr.
   bool quiet = false;
 
@@ -133,17 +137,31 @@ struct FittedDistributions {
   int min_bounces = 0, max_bounces = 0;
   SampleStats gravity_pxps2;
   int throws = 0;
+  // Each throw's state at x = start_x_m and its measured bounces' coefficients (bounce 0 first),
+  // in the order of the fits: the joint distribution the scene's `fitted_throws` resamples.
+  struct State {
+    Eigen::Vector3d position_m, velocity_mps;
+    std::vector<double> restitution, tangential_loss;
+  };
+  std::vector<State> states;
 };
+
+// Silverman's rule of thumb for a Gaussian kernel in `dims` dimensions over `n` points, in units
+// of the sample's spread: (4 / (dims + 2))^(1 / (dims + 4)) n^(-1 / (dims + 4)).
+double SilvermanKernelScale(int dims, int n);
 FittedDistributions SummarizeFits(const scene::SceneModel& scene, const CalibrationResult& result,
                                   const CalibrationOptions& options = {});
 
 // The calibrated scene: `scene_json` (the input scene file's text, `source` for errors) with the
 // fitted camera (eye, target, roll_deg, fx_px, fy_px), throw ranges (mean ± sqrt(3) std of the
 // fitted start states, a uniform of the same spread), bounce counts, bounce_restitution and
-// bounce_tangential_loss, and `name`. Returns the JSON text.
+// bounce_tangential_loss, `name`, and (with write_fitted_throws) `fitted_throws`: every state
+// of `distributions.states`, kernel_scale by Silverman's rule for the 6 state dimensions.
+// Returns the JSON text.
 std::string CalibratedSceneJson(const std::string& scene_json, const std::string& source,
                                 const CalibrationResult& result,
-                                const FittedDistributions& distributions, const std::string& name);
+                                const FittedDistributions& distributions, const std::string& name,
+                                bool write_fitted_throws = true);
 
 // The report: options, camera before/after, per-throw fits, RMSE summary, distributions.
 nlohmann::ordered_json ReportToJson(const CalibrationResult& result,

@@ -85,6 +85,33 @@ struct TruncatedNormal {
   double mean = 0, stddev = 0, min = 0, max = 0;
 };
 
+// One fitted throw of a calibrated scene (`evtraj calibrate`): its start state, world frame, and
+// the coefficients of the bounces measured in its recording (bounce 0 first; may be empty).
+struct FittedThrow {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
+  std::vector<double> restitution;
+  std::vector<double> tangential_loss;
+};
+
+// Optional `fitted_throws`: the joint distribution of the fitted throws, drawn by a smoothed
+// bootstrap (sim/include/evtraj/sim/simulator.h, DrawThrow): pick one fitted throw, add a Gaussian
+// kernel of kernel_scale times the fitted states' covariance, and shrink towards the mean by
+// 1 / sqrt(1 + kernel_scale^2) so the variance stays the fitted one. Keeps the correlations of
+// the fitted states (depth with depth velocity, height with vertical velocity, ...) that
+// independent uniform ranges lose. Derived at load: the mean and a square root of the covariance
+// of the 6 start-state components, and mean and standard deviation of each bounce's coefficients.
+struct FittedThrows {
+  double kernel_scale = 0.5;
+  std::vector<FittedThrow> throws;
+  Eigen::Matrix<double, 6, 1> state_mean = Eigen::Matrix<double, 6, 1>::Zero();
+  // S with S S^T = covariance of (position, velocity) over the fitted throws.
+  Eigen::Matrix<double, 6, 6> state_sqrt_cov = Eigen::Matrix<double, 6, 6>::Zero();
+  // Per bounce index k: mean and standard deviation over the throws that measured it.
+  std::vector<double> restitution_mean, restitution_std;
+  std::vector<double> loss_mean, loss_std;
+};
+
 // Distribution of throws: initial position, linear velocity and angular velocity of each ball,
 // and optionally (calibrated scenes) the contact coefficients of each table bounce.
 struct ThrowDistribution {
@@ -101,6 +128,12 @@ struct ThrowDistribution {
   // the ball-table contact has no Coulomb friction (so spin has no effect on the bounce).
   bool has_bounce_tangential_loss = false;
   TruncatedNormal bounce_tangential_loss;
+  // Optional `fitted_throws` (calibrated scenes): when set, the start position and velocity are
+  // drawn from it instead of the uniform ranges, and each bounce's coefficients from the picked
+  // throw's measured ones (the bounce distributions above give their truncation bounds; bounces
+  // it did not measure borrow those of another fitted throw that did, else the truncated normal).
+  bool has_fitted_throws = false;
+  FittedThrows fitted_throws;
   // Accepted bounce counts on the table inside the field of view (paper: 2 or 3).
   int min_bounces = 2;
   int max_bounces = 3;

@@ -40,7 +40,9 @@ using ThrowState = std::vector<BallThrow>;
 // Draws a throw from scene.throw_distribution: for each ball in turn, position, velocity and
 // spin, each component uniform in its range (x, y, z order); then, only if the scene has them,
 // for each ball kDrawnBounces restitutions and then kDrawnBounces tangential losses (so scenes
-// without them draw exactly as before).
+// without them draw exactly as before). With fitted_throws, each ball's position and velocity
+// are instead one fitted throw (a uniform pick) smoothed by 6 normals (scene.h, FittedThrows),
+// and its bounce coefficients follow that throw's measured ones.
 ThrowState DrawThrow(const scene::SceneModel& scene, Rng& rng);
 
 // When a ball is done. The trajectory ends when every ball is done or at
