@@ -176,6 +176,12 @@ void Run(const CalibrateArgs& a) {
                    f.params[6 + calib::kModelBounces + k]);
     std::fprintf(stderr, "\n");
   }
+  for (const auto& [label, r] : {std::pair{"near bounces (20 ms)", &result.near_bounce},
+                                 std::pair{"entry (first 50 ms)", &result.entry},
+                                 std::pair{"free flight", &result.flight}})
+    std::fprintf(stderr, "  residual %-20s RMSE %.2f px, mean dv %+.2f px, %lld points, %.0f%%\n",
+                 label, r->rmse_px, r->mean_dv_px, static_cast<long long>(r->points),
+                 100 * r->share);
   const auto& cam = report["camera"]["correction"];
   std::printf(
       "calibrate: %d/%zu throws fitted; reconstruction RMSE median %.3f px, p90 %.3f px\n"
@@ -225,6 +231,11 @@ void AddCalibrateCommand(CLI::App& app) {
                   "prior sigma of the focal length, fraction of the scene's (focal length and "
                   "depth trade off; keep it tight when the scene's focal is known)");
   cmd->add_option("--huber-px", a->options.huber_px, "Huber loss scale, px");
+  cmd->add_option("--edge-margin", a->options.edge_margin_px,
+                  "points this close to the image border are not fitted, px");
+  cmd->add_option("--entry-skip-ms", a->options.entry_skip_ms,
+                  "the first ms of each track (the tracker's acquisition, the entry hook) are "
+                  "not fitted");
   cmd->add_flag(
       "--independent-throws", [a](int64_t) { a->options.write_fitted_throws = false; },
       "write only independent ranges of the throw state and bounce distributions, not the "

@@ -69,15 +69,17 @@ struct CameraPrior {
 // Track points as observations, t from the first kept point; with `camera`, only points at
 // least margin_px inside the image.
 std::vector<Obs> ToObs(const Track& track, const scene::CameraModel* camera = nullptr,
-                       double margin_px = 0, int64_t* t0_us = nullptr) {
+                       double margin_px = 0, int64_t* t0_us = nullptr, int64_t skip_us = 0) {
   std::vector<Obs> out;
   out.reserve(track.size());
-  int64_t t0 = -1;
+  int64_t t0 = -1, first = -1;
   for (const TrackPoint& p : track) {
     if (camera != nullptr &&
         (p.u_px < margin_px - 0.5 || p.u_px > camera->width_px - 0.5 - margin_px ||
          p.v_px < margin_px - 0.5 || p.v_px > camera->height_px - 0.5 - margin_px))
       continue;
+    if (first < 0) first = p.t_us;
+    if (p.t_us - first < skip_us) continue;
     if (t0 < 0) t0 = p.t_us;
     out.push_back({static_cast<double>(p.t_us - t0) * 1e-6, p.u_px, p.v_px});
   }
@@ -260,6 +262,8 @@ void CalibrationOptions::Validate() const {
   EVTRAJ_CHECK(huber_px > 0, "calibrate: huber_px = ", huber_px, ", expected > 0 px");
   EVTRAJ_CHECK(edge_margin_px >= 0, "calibrate: edge_margin_px = ", edge_margin_px,
                ", expected >= 0 px");
+  EVTRAJ_CHECK(entry_skip_ms >= 0 && entry_skip_ms <= 1000, "calibrate: entry_skip_ms = ",
+               entry_skip_ms, ", expected 0..1000 ms");
   EVTRAJ_CHECK(eye_prior_sigma_m > 0 && angle_prior_sigma_deg > 0 && focal_prior_sigma_frac > 0,
                "calibrate: the camera prior sigmas (eye_prior_sigma_m, angle_prior_sigma_deg, "
                "focal_prior_sigma_frac) must be > 0");
@@ -327,7 +331,8 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     ThrowFit& f = result.throws[i];
     f.name = names[i];
     f.points = static_cast<int>(tracks[i].size());
-    obs[i] = ToObs(tracks[i], &scene.camera, options.edge_margin_px, &f.t0_us);
+    obs[i] = ToObs(tracks[i], &scene.camera, options.edge_margin_px, &f.t0_us,
+                   std::llround(options.entry_skip_ms * 1000));
     f.fitted_points = static_cast<int>(obs[i].size());
     if (f.fitted_points < options.min_points) {
       f.message = "skipped: " + std::to_string(f.fitted_points) + " points away from the border" +
@@ -439,6 +444,34 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
       }
       f.gravity_pxps2 = (v[0] - 2 * v[1] + v[2]) / (h * h);
     }
+  }
+  // the residual's parts (near bounces, entry, free flight)
+  struct Sum {
+    double squares = 0, dv = 0;
+    int64_t n = 0;
+  } parts[3];
+  for (size_t i = 0; i < n; ++i) {
+    const ThrowFit& f = result.throws[i];
+    if (!f.fitted) continue;
+    for (const Obs& o : obs[i]) {
+      double e[2];
+      if (!PointResidual(o, &c)(f.params.data(), cam.data(), e)) continue;
+      bool near = false;
+      for (double tb : f.bounce_times_s) near = near || std::abs(o.t_s - tb) <= 0.02;
+      Sum& s = parts[near ? 0 : (o.t_s <= 0.05 ? 1 : 2)];
+      s.squares += e[0] * e[0] + e[1] * e[1];
+      s.dv += e[1];
+      ++s.n;
+    }
+  }
+  const double total = parts[0].squares + parts[1].squares + parts[2].squares;
+  CalibrationResult::ResidualPart* out[3] = {&result.near_bounce, &result.entry, &result.flight};
+  for (int k = 0; k < 3; ++k) {
+    if (parts[k].n == 0) continue;
+    out[k]->points = parts[k].n;
+    out[k]->rmse_px = std::sqrt(parts[k].squares / static_cast<double>(parts[k].n));
+    out[k]->mean_dv_px = parts[k].dv / static_cast<double>(parts[k].n);
+    out[k]->share = total > 0 ? parts[k].squares / total : 0;
   }
   result.fitted_throws = static_cast<int>(rmses.size());
   const Distribution d = Summarize(rmses);
@@ -629,6 +662,7 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
   j["format"] = "evtraj-calibration-report";
   j["options"] = {{"huber_px", options.huber_px},
                   {"edge_margin_px", options.edge_margin_px},
+                  {"entry_skip_ms", options.entry_skip_ms},
                   {"eye_prior_sigma_m", options.eye_prior_sigma_m},
                   {"angle_prior_sigma_deg", options.angle_prior_sigma_deg},
                   {"focal_prior_sigma_frac", options.focal_prior_sigma_frac},
@@ -651,6 +685,15 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
                        {"k2", result.camera_fitted[8] - result.camera_initial[8]}};
   cam["fixed"] = "eye x, y and yaw: not observable (unbounded table plane), kept at the scene's";
   j["camera"] = cam;
+  auto part = [](const CalibrationResult::ResidualPart& r) {
+    return nlohmann::ordered_json{{"rmse_px", r.rmse_px},
+                                  {"mean_dv_px", r.mean_dv_px},
+                                  {"share_of_squares", r.share},
+                                  {"points", r.points}};
+  };
+  j["residual_parts"] = {{"near_bounce_20ms", part(result.near_bounce)},
+                         {"entry_first_50ms", part(result.entry)},
+                         {"free_flight", part(result.flight)}};
   j["rmse_px"] = {{"median", result.median_rmse_px},
                   {"p90", result.p90_rmse_px},
                   {"fitted_throws", result.fitted_throws},

@@ -137,6 +137,49 @@ TEST(Calibrate, RecoversKnownParametersFromNoisySyntheticThrows) {
   EXPECT_GE(measured, 12);
 }
 
+TEST(Calibrate, EntrySkipLeavesTheTrackersAcquisitionHookOut) {
+  // the centre-of-mass tracker's first means lag a ball entering the view: the first 30 ms of
+  // each track are dragged 8 px back along the motion; skipped, the fit is the noise-only one
+  const scene::SceneModel s = DefaultScene();
+  const ModelConstants c = ConstantsFromScene(s);
+  const auto cam = CameraParamsFromScene(s.camera);
+  Rng rng(21);
+  std::vector<Track> tracks;
+  std::vector<std::string> names;
+  std::vector<std::array<double, kThrowParams>> truths;
+  for (int i = 0; i < 6; ++i) {
+    std::array<double, kThrowParams> q{};
+    q[0] = rng.Uniform(0.5, 0.6), q[1] = rng.Uniform(-0.05, 0.05), q[2] = rng.Uniform(1.0, 1.12);
+    q[3] = rng.Uniform(-2.0, -1.5), q[4] = 0, q[5] = rng.Uniform(-0.8, 0);
+    for (int k = 0; k < kModelBounces; ++k) q[6 + k] = 0.9, q[6 + kModelBounces + k] = 0.15;
+    Track t = AnalyticTrack(q, cam, c, 0.9, 0.2, rng);
+    size_t first = 0;
+    while (first < t.size() && t[first].u_px > 303 - 12.5) ++first;
+    for (size_t j = first; j < t.size() && t[j].t_us - t[first].t_us < 30'000; ++j)
+      t[j].u_px += 8 * (1 - (t[j].t_us - t[first].t_us) / 30'000.0);
+    truths.push_back(q);
+    tracks.push_back(t);
+    names.push_back("hooked_" + std::to_string(i));
+  }
+  CalibrationOptions options;
+  options.quiet = true;
+  options.fit_camera = false;
+  const CalibrationResult with_hook = Calibrate(s, tracks, names, options);
+  options.entry_skip_ms = 30;
+  const CalibrationResult skipped = Calibrate(s, tracks, names, options);
+  // the hook dominates the residual where it is fitted, and is gone when skipped
+  EXPECT_GT(with_hook.entry.share, 0.5);
+  EXPECT_GT(with_hook.entry.rmse_px, 1.0);  // 5x the noise
+  EXPECT_NEAR(skipped.near_bounce.share + skipped.entry.share + skipped.flight.share, 1.0, 1e-9);
+  EXPECT_LT(skipped.median_rmse_px, 0.35);
+  EXPECT_LT(skipped.median_rmse_px, with_hook.median_rmse_px);
+  for (const ThrowFit& f : skipped.throws)
+    for (int k = 0; k < f.measured_bounces; ++k)
+      EXPECT_NEAR(f.params[6 + k], 0.9, 0.02) << f.name << " e" << k;
+  options.entry_skip_ms = -1;
+  EXPECT_THROW(Calibrate(s, tracks, names, options), Error);
+}
+
 // A scene with per-bounce coefficients, simulated by Bullet and fitted with the analytic model
 // through the scene's camera: the model is the simulator's physics.
 TEST(Calibrate, FitsABulletThrowOfAScene) {

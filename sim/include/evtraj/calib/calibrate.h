@@ -31,6 +31,12 @@ struct CalibrationOptions {
   // Points closer than this to the image border are not fitted, px: the tracker's centroid of a
   // ball partly out of view is biased inwards (the recorded throws enter with a hook). Default 12.
   double edge_margin_px = 12.0;
+  // The first points of a track, this long (ms) from its first point away from the border, are
+  // not fitted either: the centre-of-mass tracker's acquisition, whose first means lag the ball
+  // entering the view by many px (the "entry hook": 45% of the squared residual in its first
+  // 50 ms with 0). The synthetic pipeline runs the same tracker, so it makes its own hook.
+  // Default 0 (fit from the first point); scenes/icub_table_calibrated.json used 30.
+  double entry_skip_ms = 0.0;
   // Prior standard deviations of the camera around the scene's: eye height (m), pitch and roll
   // (degrees), focal length (fraction of the scene's). Defaults 0.1 m, 5 deg, 0.1.
   double eye_prior_sigma_m = 0.1;
@@ -105,6 +111,15 @@ struct CalibrationResult {
   // Over fitted throws: per-throw RMSE median and p90, px.
   double median_rmse_px = 0;
   double p90_rmse_px = 0;
+  // Where the residual is, pooled over the fitted throws' points: within 20 ms of a model bounce,
+  // in the first 50 ms of a track (the entry hook), and the rest (free flight). Per part: RMSE
+  // (px), mean signed v residual (track - model, px; < 0: the track is above the model), points,
+  // and its share of the total squared residual.
+  struct ResidualPart {
+    double rmse_px = 0, mean_dv_px = 0, share = 0;
+    int64_t points = 0;
+  };
+  ResidualPart near_bounce, entry, flight;
   int fitted_throws = 0;
 };
 
