@@ -154,9 +154,8 @@ void Run(const CalibrateArgs& a) {
   const calib::CalibrationResult result = calib::Calibrate(scene, tracks, names, a.options);
   const calib::FittedDistributions dist = calib::SummarizeFits(scene, result, a.options);
   const std::string name = a.name.empty() ? scene.name + "_calibrated" : a.name;
-  const std::string out_text =
-      calib::CalibratedSceneJson(scene_text, a.scene_path.string(), result, dist, name,
-                                 a.options.write_fitted_throws);
+  const std::string out_text = calib::CalibratedSceneJson(
+      scene_text, a.scene_path.string(), result, dist, name, a.options.write_fitted_throws);
   // the written scene must load
   scene::ParseScene(out_text, a.out_path.string());
   WriteFileAtomic(a.out_path, out_text);
@@ -176,9 +175,9 @@ void Run(const CalibrateArgs& a) {
                    f.params[6 + calib::kModelBounces + k]);
     std::fprintf(stderr, "\n");
   }
-  for (const auto& [label, r] : {std::pair{"near bounces (20 ms)", &result.near_bounce},
-                                 std::pair{"entry (first 50 ms)", &result.entry},
-                                 std::pair{"free flight", &result.flight}})
+  for (const auto& [label, r] :
+       {std::pair{"near bounces (20 ms)", &result.near_bounce},
+        std::pair{"entry (first 50 ms)", &result.entry}, std::pair{"free flight", &result.flight}})
     std::fprintf(stderr, "  residual %-20s RMSE %.2f px, mean dv %+.2f px, %lld points, %.0f%%\n",
                  label, r->rmse_px, r->mean_dv_px, static_cast<long long>(r->points),
                  100 * r->share);

@@ -262,8 +262,8 @@ void CalibrationOptions::Validate() const {
   EVTRAJ_CHECK(huber_px > 0, "calibrate: huber_px = ", huber_px, ", expected > 0 px");
   EVTRAJ_CHECK(edge_margin_px >= 0, "calibrate: edge_margin_px = ", edge_margin_px,
                ", expected >= 0 px");
-  EVTRAJ_CHECK(entry_skip_ms >= 0 && entry_skip_ms <= 1000, "calibrate: entry_skip_ms = ",
-               entry_skip_ms, ", expected 0..1000 ms");
+  EVTRAJ_CHECK(entry_skip_ms >= 0 && entry_skip_ms <= 1000,
+               "calibrate: entry_skip_ms = ", entry_skip_ms, ", expected 0..1000 ms");
   EVTRAJ_CHECK(eye_prior_sigma_m > 0 && angle_prior_sigma_deg > 0 && focal_prior_sigma_frac > 0,
                "calibrate: the camera prior sigmas (eye_prior_sigma_m, angle_prior_sigma_deg, "
                "focal_prior_sigma_frac) must be > 0");

@@ -139,9 +139,8 @@ TruncatedNormal ReadTruncatedNormal(Fields f, double lo, double hi, const std::s
 }
 
 // Per bounce index: mean and sample standard deviation of the values the throws list for it.
-void BounceMoments(const std::vector<FittedThrow>& throws,
-                   std::vector<double> FittedThrow::*values, std::vector<double>* mean,
-                   std::vector<double>* stddev) {
+void BounceMoments(const std::vector<FittedThrow>& throws, std::vector<double> FittedThrow::*values,
+                   std::vector<double>* mean, std::vector<double>* stddev) {
   for (size_t k = 0;; ++k) {
     double sum = 0, squares = 0;
     int n = 0;
@@ -161,8 +160,9 @@ void BounceMoments(const std::vector<FittedThrow>& throws,
 
 FittedThrows ReadFittedThrows(Fields f) {
   FittedThrows d;
-  d.kernel_scale = f.Number("kernel_scale", Between(0, 10),
-                            "kernel width of the smoothed bootstrap, in units of the fitted spread");
+  d.kernel_scale =
+      f.Number("kernel_scale", Between(0, 10),
+               "kernel width of the smoothed bootstrap, in units of the fitted spread");
   for (Fields& t : f.Objects("throws", 1)) {
     FittedThrow x;
     x.position_m = t.Vector3("position_m", AnyFinite(), "fitted start position, metres");
@@ -189,8 +189,7 @@ FittedThrows ReadFittedThrows(Fields f) {
   for (const auto& s : states) cov += (s - d.state_mean) * (s - d.state_mean).transpose();
   if (states.size() > 1) cov /= n - 1;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(cov);
-  d.state_sqrt_cov =
-      eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  d.state_sqrt_cov = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
   BounceMoments(d.throws, &FittedThrow::restitution, &d.restitution_mean, &d.restitution_std);
   BounceMoments(d.throws, &FittedThrow::tangential_loss, &d.loss_mean, &d.loss_std);
   return d;

@@ -231,8 +231,8 @@ double DrawFittedBounce(const scene::FittedThrows& f, const scene::FittedThrow& 
     }
   }
   const double h = f.kernel_scale;
-  const double x =
-      mean[k] + ((from->*values)[k] - mean[k] + h * stddev[k] * rng.Normal()) / std::sqrt(1 + h * h);
+  const double x = mean[k] + ((from->*values)[k] - mean[k] + h * stddev[k] * rng.Normal()) /
+                                 std::sqrt(1 + h * h);
   return std::clamp(x, fallback.min, fallback.max);
 }
 }  // namespace
@@ -263,18 +263,17 @@ ThrowState DrawThrow(const SceneModel& scene, Rng& rng) {
     if (d.has_bounce_restitution) {
       for (int k = 0; k < kDrawnBounces; ++k)
         b.bounce_restitution.push_back(
-            picked[i] != nullptr
-                ? DrawFittedBounce(f, *picked[i], &scene::FittedThrow::restitution,
-                                   f.restitution_mean, f.restitution_std, d.bounce_restitution, k,
-                                   rng)
-                : DrawTruncated(d.bounce_restitution, rng));
+            picked[i] != nullptr ? DrawFittedBounce(f, *picked[i], &scene::FittedThrow::restitution,
+                                                    f.restitution_mean, f.restitution_std,
+                                                    d.bounce_restitution, k, rng)
+                                 : DrawTruncated(d.bounce_restitution, rng));
     }
     if (d.has_bounce_tangential_loss) {
       for (int k = 0; k < kDrawnBounces; ++k)
         b.bounce_tangential_loss.push_back(
             picked[i] != nullptr
-                ? DrawFittedBounce(f, *picked[i], &scene::FittedThrow::tangential_loss,
-                                   f.loss_mean, f.loss_std, d.bounce_tangential_loss, k, rng)
+                ? DrawFittedBounce(f, *picked[i], &scene::FittedThrow::tangential_loss, f.loss_mean,
+                                   f.loss_std, d.bounce_tangential_loss, k, rng)
                 : DrawTruncated(d.bounce_tangential_loss, rng));
     }
   }

@@ -62,8 +62,8 @@ scene::SceneModel Calibrated(bool write_fitted_throws, std::string* text = nullp
   CalibrationResult r;
   r.constants = ConstantsFromScene(s);
   r.camera_initial = r.camera_fitted = CameraParamsFromScene(s.camera);
-  const std::string t = CalibratedSceneJson(ReadFile(in), in.string(), r, KnownStates(), "cal",
-                                            write_fitted_throws);
+  const std::string t =
+      CalibratedSceneJson(ReadFile(in), in.string(), r, KnownStates(), "cal", write_fitted_throws);
   if (text != nullptr) *text = t;
   return scene::ParseScene(t, "calibrated.json");
 }

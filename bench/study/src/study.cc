@@ -265,7 +265,8 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   json shapes = {{"synthetic", ShapeStatsToJson(tracks)}};
   if (!recorded.empty()) shapes["recorded"] = ShapeStatsToJson(recorded);
   results["sim_vs_recorded"] = shapes;
-  if (!recorded.empty()) results["fidelity"] = FidelityTableJson(tracks, recorded, config.windows.sweep_d_px);
+  if (!recorded.empty())
+    results["fidelity"] = FidelityTableJson(tracks, recorded, config.windows.sweep_d_px);
 
   // The runs: the main one, the window sweeps of Fig. 4 and the strategy sweep of Fig. 5a.
   const RunSpec main_run = MainRun(config);
