@@ -50,6 +50,7 @@ evtraj_test(core/tracker_recorded LIBS evtraj::core)
 evtraj_test(core/sampler LIBS evtraj::core)
 evtraj_test(core/windows LIBS evtraj::core)
 evtraj_test(core/track_shape LIBS evtraj::core)
+evtraj_test(core/track_fidelity LIBS evtraj::core)
 evtraj_test(core/recorded LIBS evtraj::core)
 evtraj_test(core/rates LIBS evtraj::core)
 

@@ -39,13 +39,14 @@ TrajectoryFidelity MeasureFidelity(const Track& track, const TrajectoryFidelityO
   EVTRAJ_CHECK(!track.empty(), "MeasureFidelity: empty track");
   TrajectoryFidelity f;
   f.duration_s = (track.back().t_us - track.front().t_us) * 1e-6;
-  const std::vector<int64_t> bounces_rel = FindBouncesUs(track, o.shape);
-  f.bounces = static_cast<int>(bounces_rel.size());
+  // FindBouncesUs gives instants on the track's own clock (not relative to its first point: a
+  // track that starts late, as tracker output does, would otherwise cut its arcs late)
+  const std::vector<int64_t> bounce_us = FindBouncesUs(track, o.shape);
+  f.bounces = static_cast<int>(bounce_us.size());
   // bounce instants on the track's clock, and the index of the first point at or after each
   std::vector<size_t> cut;
   double line = 0;
-  for (int64_t rel : bounces_rel) {
-    const int64_t t = track.front().t_us + rel;
+  for (int64_t t : bounce_us) {
     const auto it = std::lower_bound(track.begin(), track.end(), t,
                                      [](const TrackPoint& p, int64_t x) { return p.t_us < x; });
     const size_t i = std::min<size_t>(it - track.begin(), track.size() - 1);

@@ -1,0 +1,41 @@
+// MeasureFidelity against analytic tracks: two parabolic arcs of known image gravity meeting at a
+// bounce of known height, sampled every 4 ms — the statistics must not depend on when the track
+// starts (tracker output starts late: the centre-of-mass tracker's acquisition).
+#include "evtraj/core/track/track_fidelity.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace evtraj {
+namespace {
+
+// v(t) = line - h + g/2 (t - t_apex)^2 per arc (image y down), bounce at t_b = start + 0.3 s.
+Track TwoArcs(int64_t start_us, double g_pxps2, double line_px) {
+  Track t;
+  const double tb = 0.3;
+  for (int64_t us = 0; us <= 600'000; us += 4000) {
+    const double s = us * 1e-6;
+    // both arcs reach the line at tb: the first falls from its apex at 0, the second rises to
+    // its apex at 0.5 s
+    const double v = s <= tb ? line_px - 0.5 * g_pxps2 * (tb * tb - s * s)
+                             : line_px - 0.5 * g_pxps2 * (0.04 - (s - 0.5) * (s - 0.5));
+    t.push_back({start_us + us, 300 - 400 * s, v});
+  }
+  return t;
+}
+
+TEST(TrackFidelity, BounceLineAndArcGravityDoNotDependOnTheStartTime) {
+  for (int64_t start_us : {0, 9000, 50'000, 1'000'000}) {
+    const TrajectoryFidelity f = MeasureFidelity(TwoArcs(start_us, 2200, 138));
+    EXPECT_EQ(f.bounces, 1) << start_us;
+    EXPECT_NEAR(f.bounce_line_px, 138, 0.05) << start_us;
+    ASSERT_EQ(f.gravity_pxps2.size(), 2u) << start_us;
+    // arcs cut at the bounce: pure parabolas, their fitted gravity exact
+    for (double g : f.gravity_pxps2) EXPECT_NEAR(g, 2200, 1.0) << start_us;
+    ASSERT_EQ(f.apex_ratio.size(), 0u) << start_us;
+  }
+}
+
+}  // namespace
+}  // namespace evtraj
