@@ -50,6 +50,7 @@ evtraj_test(core/tracker_recorded LIBS evtraj::core)
 evtraj_test(core/sampler LIBS evtraj::core)
 evtraj_test(core/windows LIBS evtraj::core)
 evtraj_test(core/track_shape LIBS evtraj::core)
+evtraj_test(core/track_fidelity LIBS evtraj::core)
 evtraj_test(core/recorded LIBS evtraj::core)
 evtraj_test(core/rates LIBS evtraj::core)
 
@@ -67,6 +68,7 @@ evtraj_test(sim/ground_truth LIBS evtraj::scene)
 evtraj_test(sim/simulator LIBS evtraj::sim)
 evtraj_test(sim/dataset LIBS evtraj::sim)
 evtraj_test(sim/calibrate LIBS evtraj::calib evtraj::sim)
+evtraj_test(sim/fitted_throws LIBS evtraj::calib evtraj::sim)
 
 # emulator
 evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)

@@ -69,15 +69,17 @@ struct CameraPrior {
 // Track points as observations, t from the first kept point; with `camera`, only points at
 // least margin_px inside the image.
 std::vector<Obs> ToObs(const Track& track, const scene::CameraModel* camera = nullptr,
-                       double margin_px = 0, int64_t* t0_us = nullptr) {
+                       double margin_px = 0, int64_t* t0_us = nullptr, int64_t skip_us = 0) {
   std::vector<Obs> out;
   out.reserve(track.size());
-  int64_t t0 = -1;
+  int64_t t0 = -1, first = -1;
   for (const TrackPoint& p : track) {
     if (camera != nullptr &&
         (p.u_px < margin_px - 0.5 || p.u_px > camera->width_px - 0.5 - margin_px ||
          p.v_px < margin_px - 0.5 || p.v_px > camera->height_px - 0.5 - margin_px))
       continue;
+    if (first < 0) first = p.t_us;
+    if (p.t_us - first < skip_us) continue;
     if (t0 < 0) t0 = p.t_us;
     out.push_back({static_cast<double>(p.t_us - t0) * 1e-6, p.u_px, p.v_px});
   }
@@ -260,6 +262,8 @@ void CalibrationOptions::Validate() const {
   EVTRAJ_CHECK(huber_px > 0, "calibrate: huber_px = ", huber_px, ", expected > 0 px");
   EVTRAJ_CHECK(edge_margin_px >= 0, "calibrate: edge_margin_px = ", edge_margin_px,
                ", expected >= 0 px");
+  EVTRAJ_CHECK(entry_skip_ms >= 0 && entry_skip_ms <= 1000,
+               "calibrate: entry_skip_ms = ", entry_skip_ms, ", expected 0..1000 ms");
   EVTRAJ_CHECK(eye_prior_sigma_m > 0 && angle_prior_sigma_deg > 0 && focal_prior_sigma_frac > 0,
                "calibrate: the camera prior sigmas (eye_prior_sigma_m, angle_prior_sigma_deg, "
                "focal_prior_sigma_frac) must be > 0");
@@ -327,7 +331,8 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     ThrowFit& f = result.throws[i];
     f.name = names[i];
     f.points = static_cast<int>(tracks[i].size());
-    obs[i] = ToObs(tracks[i], &scene.camera, options.edge_margin_px, &f.t0_us);
+    obs[i] = ToObs(tracks[i], &scene.camera, options.edge_margin_px, &f.t0_us,
+                   std::llround(options.entry_skip_ms * 1000));
     f.fitted_points = static_cast<int>(obs[i].size());
     if (f.fitted_points < options.min_points) {
       f.message = "skipped: " + std::to_string(f.fitted_points) + " points away from the border" +
@@ -440,11 +445,46 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
       f.gravity_pxps2 = (v[0] - 2 * v[1] + v[2]) / (h * h);
     }
   }
+  // the residual's parts (near bounces, entry, free flight)
+  struct Sum {
+    double squares = 0, dv = 0;
+    int64_t n = 0;
+  } parts[3];
+  for (size_t i = 0; i < n; ++i) {
+    const ThrowFit& f = result.throws[i];
+    if (!f.fitted) continue;
+    for (const Obs& o : obs[i]) {
+      double e[2];
+      if (!PointResidual(o, &c)(f.params.data(), cam.data(), e)) continue;
+      bool near = false;
+      for (double tb : f.bounce_times_s) near = near || std::abs(o.t_s - tb) <= 0.02;
+      Sum& s = parts[near ? 0 : (o.t_s <= 0.05 ? 1 : 2)];
+      s.squares += e[0] * e[0] + e[1] * e[1];
+      s.dv += e[1];
+      ++s.n;
+    }
+  }
+  const double total = parts[0].squares + parts[1].squares + parts[2].squares;
+  CalibrationResult::ResidualPart* out[3] = {&result.near_bounce, &result.entry, &result.flight};
+  for (int k = 0; k < 3; ++k) {
+    if (parts[k].n == 0) continue;
+    out[k]->points = parts[k].n;
+    out[k]->rmse_px = std::sqrt(parts[k].squares / static_cast<double>(parts[k].n));
+    out[k]->mean_dv_px = parts[k].dv / static_cast<double>(parts[k].n);
+    out[k]->share = total > 0 ? parts[k].squares / total : 0;
+  }
   result.fitted_throws = static_cast<int>(rmses.size());
   const Distribution d = Summarize(rmses);
   result.median_rmse_px = d.median;
   result.p90_rmse_px = d.p90;
   return result;
+}
+
+double SilvermanKernelScale(int dims, int n) {
+  EVTRAJ_CHECK(dims >= 1 && n >= 1, "SilvermanKernelScale: dims = ", dims, ", n = ", n,
+               ", expected both >= 1");
+  const double e = 1.0 / (dims + 4);
+  return std::pow(4.0 / (dims + 2), e) * std::pow(static_cast<double>(n), -e);
 }
 
 SampleStats Describe(const std::vector<double>& values) {
@@ -491,6 +531,12 @@ FittedDistributions SummarizeFits(const scene::SceneModel& scene, const Calibrat
     const Eigen::Vector3d p = p0 + v0 * ts - Eigen::Vector3d(0, 0, 0.5 * c.gravity_mps2 * ts * ts);
     const Eigen::Vector3d v = v0 - Eigen::Vector3d(0, 0, c.gravity_mps2 * ts);
     for (int a = 0; a < 3; ++a) ps[a].push_back(p[a]), vs[a].push_back(v[a]);
+    FittedDistributions::State state{p, v, {}, {}};
+    for (int k = 0; k < f.measured_bounces && k < kModelBounces; ++k) {
+      state.restitution.push_back(f.params[6 + k]);
+      state.tangential_loss.push_back(f.params[6 + kModelBounces + k]);
+    }
+    out.states.push_back(std::move(state));
   }
   out.restitution = Describe(e_all);
   out.tangential_loss = Describe(l_all);
@@ -531,7 +577,7 @@ double Round(double x, double unit) { return std::round(x / unit) * unit; }
 
 std::string CalibratedSceneJson(const std::string& scene_json, const std::string& source,
                                 const CalibrationResult& result, const FittedDistributions& dist,
-                                const std::string& name) {
+                                const std::string& name, bool write_fitted_throws) {
   nlohmann::ordered_json j;
   try {
     j = nlohmann::ordered_json::parse(scene_json);
@@ -583,6 +629,29 @@ std::string CalibratedSceneJson(const std::string& scene_json, const std::string
   };
   jt["bounce_restitution"] = truncated(dist.restitution, 0, 1);
   jt["bounce_tangential_loss"] = truncated(dist.tangential_loss, -1, 1);
+  if (write_fitted_throws && !dist.states.empty()) {
+    // the joint distribution: every fitted throw, resampled with a small kernel (scene.h)
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    auto coefficients = [](const std::vector<double>& x, double lo, double hi) {
+      nlohmann::ordered_json a = nlohmann::ordered_json::array();
+      for (double c : x) a.push_back(Round(std::clamp(c, lo, hi), 1e-4));
+      return a;
+    };
+    for (const FittedDistributions::State& st : dist.states) {
+      nlohmann::ordered_json t;
+      t["position_m"] = {Round(st.position_m.x(), 1e-5), Round(st.position_m.y(), 1e-5),
+                         Round(st.position_m.z(), 1e-5)};
+      t["velocity_mps"] = {Round(st.velocity_mps.x(), 1e-5), Round(st.velocity_mps.y(), 1e-5),
+                           Round(st.velocity_mps.z(), 1e-5)};
+      t["restitution"] = coefficients(st.restitution, 0, 1);
+      t["tangential_loss"] = coefficients(st.tangential_loss, -1, 1);
+      list.push_back(t);
+    }
+    jt["fitted_throws"] = {
+        {"kernel_scale",
+         Round(SilvermanKernelScale(6, static_cast<int>(dist.states.size())), 1e-4)},
+        {"throws", list}};
+  }
   return j.dump(2) + "\n";
 }
 
@@ -593,6 +662,7 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
   j["format"] = "evtraj-calibration-report";
   j["options"] = {{"huber_px", options.huber_px},
                   {"edge_margin_px", options.edge_margin_px},
+                  {"entry_skip_ms", options.entry_skip_ms},
                   {"eye_prior_sigma_m", options.eye_prior_sigma_m},
                   {"angle_prior_sigma_deg", options.angle_prior_sigma_deg},
                   {"focal_prior_sigma_frac", options.focal_prior_sigma_frac},
@@ -615,6 +685,15 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
                        {"k2", result.camera_fitted[8] - result.camera_initial[8]}};
   cam["fixed"] = "eye x, y and yaw: not observable (unbounded table plane), kept at the scene's";
   j["camera"] = cam;
+  auto part = [](const CalibrationResult::ResidualPart& r) {
+    return nlohmann::ordered_json{{"rmse_px", r.rmse_px},
+                                  {"mean_dv_px", r.mean_dv_px},
+                                  {"share_of_squares", r.share},
+                                  {"points", r.points}};
+  };
+  j["residual_parts"] = {{"near_bounce_20ms", part(result.near_bounce)},
+                         {"entry_first_50ms", part(result.entry)},
+                         {"free_flight", part(result.flight)}};
   j["rmse_px"] = {{"median", result.median_rmse_px},
                   {"p90", result.p90_rmse_px},
                   {"fitted_throws", result.fitted_throws},

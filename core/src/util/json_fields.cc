@@ -179,6 +179,18 @@ std::vector<double> JsonFields::Numbers(const std::string& key, size_t count, In
   return out;
 }
 
+std::vector<double> JsonFields::NumberArray(const std::string& key, size_t max_count,
+                                            Interval range, const std::string& what) {
+  const std::string element = range.ToString() + " (" + what + ")";
+  const std::string expected = Concat("an array of at most ", max_count, " numbers, each ", element);
+  const json& v = Require(key, json::value_t::array, expected);
+  if (v.size() > max_count) Bad(PathOf(key), v, expected);
+  std::vector<double> out;
+  for (size_t i = 0; i < v.size(); ++i)
+    out.push_back(CheckNumber(v[i], Concat(PathOf(key), "/", i), range, element));
+  return out;
+}
+
 std::vector<int64_t> JsonFields::IntegerArray(const std::string& key, int64_t lo, int64_t hi,
                                               const std::string& what) {
   const std::string element = IntegerRange(lo, hi) + " (" + what + ")";
