@@ -6,9 +6,13 @@ option(EVTRAJ_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer
 option(EVTRAJ_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EVTRAJ_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
 option(EVTRAJ_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
-# The LSTM and pixel model are vectorised by Eigen/the compiler; -march=native lets them use the
-# machine's AVX2/AVX-512. Turn off to build binaries for another machine.
-option(EVTRAJ_NATIVE "Optimise for the build machine (-march=native)" ON)
+# The LSTM and pixel model are vectorised by Eigen/the compiler, which picks its kernels at
+# compile time. -march=native would make the figures depend on the build machine (an AVX-512
+# machine trains to other roundings than an AVX2 one, and training amplifies them past the CI
+# tolerance), so the default is one fixed instruction set, x86-64-v3 (AVX2 + FMA, every x86 CPU
+# since 2015): the same seed gives the same figures on every such machine. EVTRAJ_NATIVE=ON is
+# faster where AVX-512 exists, at the price of machine-specific figures.
+option(EVTRAJ_NATIVE "Optimise for the build machine (-march=native) instead of x86-64-v3" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -34,6 +38,8 @@ if(EVTRAJ_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER
 endif()
 if(EVTRAJ_NATIVE)
   add_compile_options(-march=native)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_compile_options(-march=x86-64-v3)
 endif()
 if(EVTRAJ_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
