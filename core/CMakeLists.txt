@@ -65,6 +65,11 @@ set(EVTRAJ_CORE_LEARN_SOURCES
   src/learn/adam.cc
   src/learn/async_predictor.cc
   src/learn/baselines.cc
+  src/learn/endpoint_metrics.cc
+  src/learn/endpoint_model.cc
+  src/learn/endpoint_net.cc
+  src/learn/endpoint_predictor.cc
+  src/learn/endpoint_windows.cc
   src/learn/metrics.cc
   src/learn/model_file.cc
   src/learn/predictor.cc

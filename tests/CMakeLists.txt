@@ -59,6 +59,10 @@ evtraj_test(core/lstm_gradient LIBS evtraj::core)
 evtraj_test(core/lstm_train LIBS evtraj::core)
 evtraj_test(core/lstm_model_file LIBS evtraj::core)
 evtraj_test(core/lstm_predictor LIBS evtraj::core)
+# core: end-point prediction (issue 16)
+evtraj_test(core/endpoint_metrics LIBS evtraj::core)
+evtraj_test(core/endpoint_net LIBS evtraj::core)
+evtraj_test(core/endpoint_predictor LIBS evtraj::core)
 
 # sim: scenes, camera, simulator
 evtraj_test(sim/camera LIBS evtraj::scene)

@@ -10,7 +10,9 @@
 
 namespace evtraj {
 
-Track ReadRecordedTrajectory(const std::filesystem::path& path) {
+Track ReadRecordedTrajectory(const std::filesystem::path& path,
+                             std::vector<std::array<double, 3>>* peer) {
+  if (peer) peer->clear();
   const std::string text = ReadFile(path);
   const std::string source = path.string();
   Track track;
@@ -53,13 +55,15 @@ Track ReadRecordedTrajectory(const std::filesystem::path& path) {
                  " s; expected a non-negative time since the previous line");
     t_s += values[0];
     track.push_back({static_cast<int64_t>(std::llround(t_s * 1e6)), values[1], values[2]});
+    if (peer) peer->push_back({values[3], values[4], values[5]});
   }
   EVTRAJ_CHECK(!track.empty(), source, ": no data lines; expected 'dt , x , y , c4 , c5 , c6'");
   return track;
 }
 
 std::vector<Track> ReadRecordedTrajectories(const std::filesystem::path& dir,
-                                            std::vector<std::string>* names) {
+                                            std::vector<std::string>* names,
+                                            std::vector<std::vector<std::array<double, 3>>>* peer) {
   EVTRAJ_CHECK(std::filesystem::is_directory(dir), dir.string(),
                ": not a directory; expected the folder of recorded *.txt trajectories");
   std::vector<std::filesystem::path> files;
@@ -72,7 +76,7 @@ std::vector<Track> ReadRecordedTrajectories(const std::filesystem::path& dir,
   std::vector<Track> tracks;
   tracks.reserve(files.size());
   for (const auto& f : files) {
-    tracks.push_back(ReadRecordedTrajectory(f));
+    tracks.push_back(ReadRecordedTrajectory(f, peer ? &peer->emplace_back() : nullptr));
     if (names) names->push_back(f.stem().string());
   }
   return tracks;
