@@ -11,6 +11,7 @@ add_executable(evtraj
   app/cmd_evaluate.cc
   app/cmd_baseline.cc
   app/cmd_predict.cc
+  app/cmd_predict_endpoint.cc
   app/cmd_bench.cc
   app/cmd_calibrate.cc
 )
@@ -41,6 +42,7 @@ evtraj_code_hash(stage_data ${CMAKE_CURRENT_SOURCE_DIR}/study/src/data_stages.cc
 evtraj_code_hash(stage_windows ${CMAKE_CURRENT_SOURCE_DIR}/study/src/run_windows.cc
                  ${CMAKE_CURRENT_SOURCE_DIR}/study/src/stages.h)
 evtraj_code_hash(stage_learn ${CMAKE_CURRENT_SOURCE_DIR}/study/src/learn_stages.cc)
+evtraj_code_hash(stage_endpoint ${CMAKE_CURRENT_SOURCE_DIR}/study/src/endpoint_stages.cc)
 evtraj_code_hash_generate(${CMAKE_CURRENT_BINARY_DIR}/code_hash_table.cc)
 add_custom_target(evtraj_build_info
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/build_info.cc -DROOT=${PROJECT_SOURCE_DIR}
@@ -74,6 +76,7 @@ add_library(evtraj_study_driver
   study/src/run_windows.cc
   study/src/stage_util.cc
   study/src/study.cc
+  study/src/endpoint_stages.cc
 )
 add_library(evtraj::study_driver ALIAS evtraj_study_driver)
 target_include_directories(evtraj_study_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study/include)

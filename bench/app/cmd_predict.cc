@@ -6,10 +6,12 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/predict_endpoint.h"
 #include "evtraj/core/learn/async_predictor.h"
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/track/track.h"
 #include "evtraj/core/util/atomic_file.h"
+#include "evtraj/core/util/error.h"
 
 namespace evtraj::app {
 
@@ -52,11 +54,18 @@ void AddPredictCommand(CLI::App& app) {
       "predict",
       "Asynchronous predictions along one trajectory file, as a CSV with columns "
       "t_now_us,k,t_us,u_px,v_px,toa_ms");
-  cmd->add_option("--model", o->model_dir, "Model folder or its model.json (required)")->required();
+  cmd->add_option("--model", o->model_dir,
+                  "Model folder or its model.json (required; with --end-point see --method)");
   cmd->add_option("--in", o->in_path, "Trajectory CSV (t_us,u_px,v_px) (required)")->required();
   cmd->add_option("--out", o->out_path, "Predictions CSV to write (required)")->required();
   cmd->add_option("--ball", o->ball, "Ball index in a ground-truth file");
-  cmd->callback([o] { RunPredict(*o); });
+  auto e = std::make_shared<EndPointCommandOptions>();
+  AddEndPointOptions(cmd, e);
+  cmd->callback([o, e] {
+    if (e->enabled) return RunPredictEndPoint(*e, o->model_dir, o->in_path, o->out_path, o->ball);
+    EVTRAJ_CHECK(!o->model_dir.empty(), "predict: --model is required");
+    RunPredict(*o);
+  });
 }
 
 }  // namespace evtraj::app

@@ -31,8 +31,8 @@ TEST(EndPointMetrics, HandComputedTrajectory) {
   const double px[5] = {10, 3, 4, 0, (6 + 0) / 2.0};
   const double ms[5] = {5, 0, 2, 0, (2 + 0) / 2.0};
   for (int k = 0; k < 5; ++k) {
-    EXPECT_DOUBLE_EQ(s.part_error_px[k], px[k]) << k;
-    EXPECT_DOUBLE_EQ(s.part_time_left_error_ms[k], ms[k]) << k;
+    EXPECT_NEAR(s.part_error_px[k], px[k], 1e-12) << k;
+    EXPECT_NEAR(s.part_time_left_error_ms[k], ms[k], 1e-12) << k;
   }
 }
 

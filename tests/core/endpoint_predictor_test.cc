@@ -64,7 +64,7 @@ TEST(BallisticEndPoint, ExactOnAnalyticThrowsAfterTheLastBounce) {
     const testing::ThrowParams tp = testing::RandomThrow(seed);
     const Track track = testing::AnalyticThrow(tp);
     BallisticEndPointOptions o;
-    o.ballistic.gravity_px_per_ms2 = tp.g;
+    o.ballistic.gravity_px_per_ms2 = tp.g / 2;  // the curvature b2 of y(t) = ... + b2 t²
     o.ballistic.table_line_px = tp.table;
     o.ballistic.restitution = tp.restitution;
     o.region = {tp.end_x, 298, 0, 239};

@@ -337,6 +337,15 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.Number("alpha", 0, 0.5, true, &c.statistics.alpha);
     f.Finish();
   }
+  {
+    Fields f = top.Object("endpoint");
+    f.Bool("enabled", &c.endpoint.enabled);
+    f.Int("w_in", 1, 10000, &c.endpoint.w_in);
+    f.Int("hidden", 1, 4096, &c.endpoint.hidden);
+    f.Int("epochs", 0, 100000, &c.endpoint.epochs);
+    f.Number("compare_fixed_f_ms", 0, 1000, true, &c.endpoint.compare_fixed_f_ms);
+    f.Finish();
+  }
   top.Finish();
   return c;
 }
@@ -404,6 +413,12 @@ json BenchConfig::ToJson() const {
         {"level", statistics.level},
         {"seed", statistics.seed},
         {"alpha", statistics.alpha}}},
+      {"endpoint",
+       {{"enabled", endpoint.enabled},
+        {"w_in", endpoint.w_in},
+        {"hidden", endpoint.hidden},
+        {"epochs", endpoint.epochs},
+        {"compare_fixed_f_ms", endpoint.compare_fixed_f_ms}}},
   };
 }
 

@@ -15,6 +15,7 @@
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/plot/line_plot.h"
 #include "evtraj/plot/trajectory_plot.h"
+#include "endpoint_stages.h"
 #include "stages.h"
 
 namespace evtraj::study {
@@ -576,9 +577,11 @@ void TimingsMarkdown(const BenchConfig& config, const json& results, std::ostrin
 void WriteReport(const BenchConfig& config, const json& results, const ReportInputs& inputs,
                  const fs::path& results_dir) {
   WritePlots(config, results, inputs, results_dir);
+  EndPointPlots(results, results_dir);
   std::ostringstream md;
   for (auto* section : {HeaderMarkdown, Fig5aMarkdown, Fig4Markdown, MainRunMarkdown,
-                        FidelityMarkdown, SimToRealMarkdown, ComparisonsMarkdown, TimingsMarkdown})
+                        FidelityMarkdown, SimToRealMarkdown, ComparisonsMarkdown, EndPointMarkdown,
+                        TimingsMarkdown})
     section(config, results, md);
   WriteFileAtomic(results_dir / "report.md", md.str());
 }

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "aggregate.h"
+#include "endpoint_stages.h"
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/learn/predictor.h"
 #include "evtraj/core/track/rates.h"
@@ -417,6 +418,9 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
                         &comparisons);
   }
   results["comparisons"] = comparisons;
+  if (config.endpoint.enabled)
+    results["endpoint"] = EndPointStudy(context, tracked, tracked_throws, recorded_hash,
+                                        main_windows, done.at(main_run.Label()), &timings);
 
   double compute = 0;
   for (const auto& [stage, seconds] : timings.items())

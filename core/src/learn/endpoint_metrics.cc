@@ -12,10 +12,16 @@ namespace evtraj {
 EndPointTrajectoryScore ScoreEndPointTrajectory(const Track& track,
                                                 std::span<const EndPointPrediction> predictions) {
   EVTRAJ_CHECK(!track.empty(), "ScoreEndPointTrajectory: empty trajectory");
+  return ScoreEndPointTrajectory(track, predictions, track.back());
+}
+
+EndPointTrajectoryScore ScoreEndPointTrajectory(const Track& track,
+                                                std::span<const EndPointPrediction> predictions,
+                                                const TrackPoint& end) {
+  EVTRAJ_CHECK(!track.empty(), "ScoreEndPointTrajectory: empty trajectory");
   EVTRAJ_CHECK(predictions.size() == track.size(), "ScoreEndPointTrajectory: ",
                predictions.size(), " predictions for a trajectory of ", track.size(),
                " points; expected one per point");
-  const TrackPoint& end = track.back();
   const int64_t t0 = track.front().t_us;
   const double span_us = static_cast<double>(end.t_us - t0);
   EndPointTrajectoryScore score;

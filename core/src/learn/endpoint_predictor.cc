@@ -90,6 +90,30 @@ std::vector<EndPointPrediction> PredictAlongTrack(EndPointPredictor& predictor,
   return out;
 }
 
+std::vector<EndPointPrediction> PredictAtTrackerPoints(EndPointPredictor& predictor,
+                                                       Sampler& sampler, const Track& raw) {
+  predictor.Reset();
+  sampler.Reset();
+  std::vector<EndPointPrediction> out;
+  out.reserve(raw.size());
+  std::vector<TrackPoint> released;
+  EndPointPrediction last;
+  int64_t last_t_us = 0;
+  for (const TrackPoint& p : raw) {
+    released.clear();
+    sampler.Push(p, &released);
+    for (const TrackPoint& s : released) {
+      last = predictor.Push(s.t_us, s.u_px, s.v_px);
+      last_t_us = s.t_us;
+    }
+    EndPointPrediction now = last;
+    if (now.valid)
+      now.time_left_ms = std::max(0.0, now.time_left_ms - (p.t_us - last_t_us) * 1e-3);
+    out.push_back(now);
+  }
+  return out;
+}
+
 // ---- ballistic ---------------------------------------------------------------------------------
 
 void BallisticEndPointOptions::Validate() const {

@@ -27,18 +27,21 @@ void EndPointInput(std::span<const TrackPoint> recent, int w_in, double* out) {
 }
 
 WindowSet MakeEndPointWindows(const std::vector<Track>& tracks, int w_in,
-                              std::span<const int32_t> ids, size_t min_points) {
+                              std::span<const int32_t> ids, size_t min_points,
+                              std::span<const TrackPoint> ends) {
   EVTRAJ_CHECK(w_in >= 1 && w_in <= 10000, "MakeEndPointWindows: w_in must be in [1, 10000], got ",
                w_in);
   EVTRAJ_CHECK(ids.empty() || ids.size() == tracks.size(), "MakeEndPointWindows: ", ids.size(),
                " ids for ", tracks.size(), " tracks");
+  EVTRAJ_CHECK(ends.empty() || ends.size() == tracks.size(), "MakeEndPointWindows: ", ends.size(),
+               " end points for ", tracks.size(), " tracks");
   WindowSet set;
   set.w_in = w_in;
   set.w_out = 1;
   for (size_t t = 0; t < tracks.size(); ++t) {
     const Track& track = tracks[t];
     if (track.size() < std::max<size_t>(min_points, 1)) continue;
-    const TrackPoint& end = track.back();
+    const TrackPoint& end = ends.empty() ? track.back() : ends[t];
     for (size_t i = 0; i < track.size(); ++i) {
       const size_t lo = i >= static_cast<size_t>(w_in) ? i - w_in : 0;
       const size_t at = set.inputs.size();

@@ -132,6 +132,20 @@ struct RecordedConfig {
   double validation_fraction = 0.1;
 };
 
+// End-point prediction (issue 16; bench/study/src/endpoint_stages.cc): where and when the ball
+// ends, at every sample, on the synthetic test throws and the recorded throws (k-fold).
+struct EndPointConfig {
+  // Run the section (default off: it trains several models per recorded fold).
+  bool enabled = false;
+  // The direct model: input samples and LSTM state size.
+  int w_in = 20;
+  int hidden = 25;
+  // Its training (Adam with training.learning_rate and training.batch); 0 = training.epochs.
+  int epochs = 0;
+  // Fixed-rate period (ms) compared with the main run's spatial D (Fig. 5a for the end point).
+  double compare_fixed_f_ms = 5;
+};
+
 struct BenchConfig {
   // Names results/<name>/.
   std::string name;
@@ -152,6 +166,7 @@ struct BenchConfig {
   BaselinesConfig baselines;
   RecordedConfig recorded;
   StatisticsConfig statistics;
+  EndPointConfig endpoint;
 
   // The config as JSON (paths as written, every default filled in): for results.json and, with
   // the stage's own fields, for stage keys.

@@ -59,6 +59,11 @@ struct EndPointTrajectoryScore {
 // Thread-safe (pure).
 EndPointTrajectoryScore ScoreEndPointTrajectory(const Track& track,
                                                 std::span<const EndPointPrediction> predictions);
+// The same against an explicit end point (e.g. where the ground truth leaves the sensor); the
+// fifths still span track.front() .. end.
+EndPointTrajectoryScore ScoreEndPointTrajectory(const Track& track,
+                                                std::span<const EndPointPrediction> predictions,
+                                                const TrackPoint& end);
 
 // Median and p90 over trajectories (numpy's linear quantiles, util/quantile.h).
 struct EndPointSummary {

@@ -21,6 +21,7 @@
 #include "evtraj/core/learn/endpoint_metrics.h"
 #include "evtraj/core/learn/endpoint_model.h"
 #include "evtraj/core/learn/seq2seq_model.h"
+#include "evtraj/core/track/sampler.h"
 #include "evtraj/core/track/track.h"
 
 namespace evtraj {
@@ -73,6 +74,14 @@ class EndPointPredictor {
 
 // Resets `predictor` and pushes every point of `track`: one prediction per point.
 std::vector<EndPointPrediction> PredictAlongTrack(EndPointPredictor& predictor, const Track& track);
+
+// The online answer at every tracker point of `raw` when the predictor only sees the samples
+// `sampler` releases (spatial or fixed-rate): at raw point i, the prediction made at the newest
+// sample released by then, its time left reduced by the time elapsed since that sample (not
+// below 0); invalid before the first answer. Scores every sampling on the same points as the
+// peer, which predicts at every tracker point. Resets both.
+std::vector<EndPointPrediction> PredictAtTrackerPoints(EndPointPredictor& predictor,
+                                                       Sampler& sampler, const Track& raw);
 
 struct BallisticEndPointOptions {
   // The fit (restitution, table line, gravity, ...), as estimated on training windows.

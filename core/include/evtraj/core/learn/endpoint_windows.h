@@ -21,9 +21,12 @@ void EndPointInput(std::span<const TrackPoint> recent, int w_in, double* out);
 
 // One window per sample i of each track (a WindowSet with w_out = 1): input EndPointInput at i,
 // target (x of the last point px, y of the last point px, time left t_last - t_i ms). `ids` gives
-// each track's id for WindowSet::trajectory (default: its index). Original units. Tracks with fewer
-// than `min_points` points are skipped.
+// each track's id for WindowSet::trajectory (default: its index); `ends` (default: each track's
+// last point) the true end point of each, e.g. the raw track's last point when `tracks` are its
+// samples, or where the ground truth leaves the sensor. Original units. Tracks with fewer than
+// `min_points` points are skipped.
 WindowSet MakeEndPointWindows(const std::vector<Track>& tracks, int w_in,
-                              std::span<const int32_t> ids = {}, size_t min_points = 2);
+                              std::span<const int32_t> ids = {}, size_t min_points = 2,
+                              std::span<const TrackPoint> ends = {});
 
 }  // namespace evtraj
