@@ -77,6 +77,7 @@ add_library(evtraj_study_driver
   study/src/stage_util.cc
   study/src/study.cc
   study/src/endpoint_stages.cc
+  study/src/endpoint_report.cc
 )
 add_library(evtraj::study_driver ALIAS evtraj_study_driver)
 target_include_directories(evtraj_study_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study/include)
@@ -101,6 +102,9 @@ if(EVTRAJ_BUILD_BENCHMARKS)
   # LSTM: training windows/s (1 and 2 threads), GFLOP/s, asynchronous query latency
   add_executable(evtraj_bench_lstm micro/lstm_benchmark.cc)
   target_link_libraries(evtraj_bench_lstm PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
+  # end point: latency of one end-point query (direct, seq2seq rollout, ballistic), one thread
+  add_executable(evtraj_bench_endpoint micro/endpoint_benchmark.cc)
+  target_link_libraries(evtraj_bench_endpoint PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
   # emulator: frames rendered/s, pixel-model frames/s and events/s, simulate->render->emulate chain
   add_executable(evtraj_bench_emulator micro/emulator_benchmark.cc)
   target_link_libraries(evtraj_bench_emulator PRIVATE evtraj::emulator evtraj::sim benchmark::benchmark evtraj_warnings)

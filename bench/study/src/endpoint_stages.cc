@@ -15,7 +15,6 @@
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/track/recorded.h"
 #include "evtraj/core/util/error.h"
-#include "evtraj/plot/line_plot.h"
 #include "evtraj/study/options_json.h"
 #include "stage_util.h"
 
@@ -32,17 +31,6 @@ const CodeModules kEndPointCode = {"core_util",  "core_events",   "core_track", 
 // Error by time to go, pooled over throws: bins of 100 ms of the true time left.
 constexpr double kToGoBinMs = 100;
 constexpr int kToGoBins = 15;
-
-// What each method is, for the report.
-const std::pair<const char*, const char*> kMethods[] = {
-    {"peer", "peer (event-driven-robotics/end-point-prediction, recorded columns 4-6)"},
-    {"direct_recorded", "direct end-point LSTM, trained on recorded"},
-    {"direct_synthetic", "direct end-point LSTM, trained on synthetic"},
-    {"direct_both", "direct end-point LSTM, trained on synthetic + recorded"},
-    {"rollout_recorded", "seq2seq LSTM rollout, trained on recorded"},
-    {"rollout_synthetic", "seq2seq LSTM rollout, trained on synthetic"},
-    {"ballistic", "ballistic + bounce (fitted on the training throws)"},
-};
 
 json NumberOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 double NumberOrNan(const json& j) { return j.is_number() ? j.get<double>() : NAN; }
@@ -265,15 +253,16 @@ StageOutput RecordedFoldStage(const StageContext& context, const StageOutput& sy
     AddThrows(main.sampled, SyntheticEnds(throws), main.synthetic.split.train, c.dataset.flips,
               &synthetic_train);
     const WindowSet train_w = Windows(train, w_in), validation_w = Windows(validation, w_in);
+    const WindowSet synthetic_w = Windows(synthetic_train, w_in);
     json summary = {{"fold", fold}, {"test_throws", split.test}};
     if (!context.quiet)
       std::fprintf(stderr, "end point, recorded fold %d: %zu recorded + %zu synthetic windows\n",
-                   fold, train_w.size(), Windows(synthetic_train, w_in).size());
+                   fold, train_w.size(), synthetic_w.size());
     const EndPointModel direct_recorded = TrainDirect(
         context, train_w, validation_w, dir / "endpoint_model_recorded.json",
         &summary["training"]["recorded"]);
     const EndPointModel direct_both = TrainDirect(
-        context, ConcatWindows(Windows(synthetic_train, w_in), train_w), validation_w,
+        context, ConcatWindows(synthetic_w, train_w), validation_w,
         dir / "endpoint_model_both.json", &summary["training"]["both"]);
     const EndPointModel direct_synthetic = LoadEndPointModel(synthetic_stage.dir);
 
@@ -443,87 +432,6 @@ json EndPointStudy(const StageContext& context, const StageOutput& tracked,
         {"ballistic", table.value("ballistic", json::object())}}},
       {"fixed_methods", fixed_table}};
   return out;
-}
-
-namespace {
-
-std::string Fmt(const json& v, int digits = 1) {
-  if (!v.is_number()) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v.get<double>());
-  return buf;
-}
-
-void TableMarkdown(const json& methods, std::ostringstream& md) {
-  md << "| method | throws | median px | p90 px | 1st fifth | 2nd | 3rd | 4th | 5th | "
-        "time left median ms |\n|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& [name, what] : kMethods) {
-    if (!methods.contains(name) || methods[name].empty()) continue;
-    const json& m = methods[name];
-    md << "| " << what << " | " << m["trajectories"] << " | **" << Fmt(m["median_px"]) << "** | "
-       << Fmt(m["p90_px"]);
-    for (int k = 0; k < kEndPointParts; ++k) md << " | " << Fmt(m["fifths_px"][k]);
-    md << " | " << Fmt(m["median_time_left_ms"], 0) << " |\n";
-  }
-  md << "\n";
-}
-
-}  // namespace
-
-void EndPointMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
-  (void)config;
-  if (!results.contains("endpoint")) return;
-  const json& e = results["endpoint"];
-  md << "## End-point prediction (issue 16)\n\n"
-        "At every tracker sample, where the trajectory ends (its last tracked point) and the time "
-        "left until then, scored as the peer reports it: per throw the mean end-point error over "
-        "its points, then the median and p90 over throws, and the median by fifth of the elapsed "
-        "time. Our methods see the samples of the main run's sampling ("
-     << e["run"].get<std::string>()
-     << ") and are scored at every tracker point with their latest answer; before a method "
-        "answers, a point counts as predicting the current sample and 0 ms left.\n\n";
-  if (e.contains("recorded")) {
-    md << "### Recorded throws (" << e["recorded"]["folds"]
-       << "-fold by throw, every throw held out once)\n\n";
-    TableMarkdown(e["recorded"]["methods"], md);
-    const json& sf = e["recorded_spatial_vs_fixed"];
-    md << "### Spatial vs fixed-rate sampling for the end point (recorded, k-fold)\n\n"
-          "| method | "
-       << sf["spatial"].get<std::string>() << " median px | " << sf["fixed"].get<std::string>()
-       << " median px |\n|---|---|---|\n";
-    for (const char* m : {"direct_recorded", "ballistic"}) {
-      md << "| " << m << " | " << Fmt(sf["spatial_methods"][m].value("median_px", json()))
-         << " | " << Fmt(sf["fixed_methods"].value(m, json::object()).value("median_px", json()))
-         << " |\n";
-    }
-    md << "\n![end point vs time to go, recorded](endpoint_to_go_recorded.png)\n\n";
-  }
-  md << "### Synthetic test throws (end point: where the ground truth leaves the sensor)\n\n";
-  TableMarkdown(e["synthetic"]["methods"], md);
-  md << "![end point vs time to go, synthetic](endpoint_to_go_synthetic.png)\n\n";
-}
-
-void EndPointPlots(const json& results, const fs::path& results_dir) {
-  if (!results.contains("endpoint")) return;
-  for (const char* set : {"recorded", "synthetic"}) {
-    if (!results["endpoint"].contains(set)) continue;
-    const json& curves = results["endpoint"][set]["to_go"];
-    plot::LinePlot p;
-    p.title = std::string("End-point error vs time to go (") + set + ")";
-    p.x_axis.label = "time to go (ms)";
-    p.x_axis.reversed = true;
-    p.y_axis.label = "mean end-point error (px)";
-    for (const auto& [name, what] : kMethods) {
-      if (!curves.contains(name)) continue;
-      plot::Series s;
-      s.name = name;
-      s.x = curves[name]["to_go_ms"].get<std::vector<double>>();
-      s.y = curves[name]["mean_px"].get<std::vector<double>>();
-      if (!s.x.empty()) p.series.push_back(std::move(s));
-    }
-    if (!p.series.empty())
-      plot::WritePng(results_dir / (std::string("endpoint_to_go_") + set + ".png"), p);
-  }
 }
 
 }  // namespace evtraj::study

@@ -251,7 +251,8 @@ EndPointModel LoadEndPointModel(const fs::path& path) {
   } catch (const Error& e) {
     Fail(where, ": field .shape: ", e.what());
   }
-  m.normalization = NormalizationFromJson(j.at("normalization"), where);
+  EVTRAJ_CHECK(j.contains("normalization"), where, ": missing field .normalization");
+  m.normalization = NormalizationFromJson(j["normalization"], where);
   EVTRAJ_CHECK(m.params.size() == m.shape.parameter_count(), where, ": field .params has ",
                m.params.size(), " values, the shape needs ", m.shape.parameter_count());
   for (size_t i = 0; i < m.params.size(); ++i)
