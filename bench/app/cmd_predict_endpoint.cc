@@ -6,6 +6,7 @@
 #include "evtraj/core/learn/endpoint_predictor.h"
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/track/recorded.h"
+#include "evtraj/core/track/sampler.h"
 #include "evtraj/core/track/track.h"
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
@@ -36,6 +37,11 @@ void AddEndPointOptions(CLI::App* cmd, const std::shared_ptr<EndPointCommandOpti
   cmd->add_option("--max-windows", o->max_windows, "Rollout: most windows rolled out per query")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
+  cmd->add_option("--sample-d", o->sample_d_px,
+                  "End point: > 0 = the predictor sees the spatial samples every D px (crossing), "
+                  "as in the study, and answers at every point with its latest prediction")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1000.0));
 }
 
 void RunPredictEndPoint(const EndPointCommandOptions& o, const std::filesystem::path& model,
@@ -69,7 +75,13 @@ void RunPredictEndPoint(const EndPointCommandOptions& o, const std::filesystem::
     b.ballistic.restitution = o.restitution;
     predictor = std::make_unique<BallisticEndPointPredictor>(b);
   }
-  const std::vector<EndPointPrediction> pred = PredictAlongTrack(*predictor, track);
+  std::vector<EndPointPrediction> pred;
+  if (o.sample_d_px > 0) {
+    SpatialSampler sampler(o.sample_d_px, SpatialMode::kCrossing);
+    pred = PredictAtTrackerPoints(*predictor, sampler, track);
+  } else {
+    pred = PredictAlongTrack(*predictor, track);
+  }
   std::ostringstream csv;
   csv.precision(10);
   csv << "t_now_us,valid,u_end_px,v_end_px,time_left_ms,t_end_us\n";

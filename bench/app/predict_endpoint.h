@@ -22,6 +22,9 @@ struct EndPointCommandOptions {
   double restitution = 0.8;
   // Rollout: most windows rolled out per query.
   int max_windows = 20;
+  // > 0: the predictor sees only the samples a spatial sampler (crossing, D px) releases, as in
+  // the study, and answers at every point with its latest prediction (PredictAtTrackerPoints).
+  double sample_d_px = 0;
 };
 
 // Adds --end-point and its options to the predict subcommand.

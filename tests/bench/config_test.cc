@@ -111,6 +111,11 @@ TEST(BenchConfig, ErrorsNameFilePathAndExpectation) {
   ExpectError(head + R"("recorded": {"enabled": true, "path": "/no/such/dir"}})",
               {"/recorded/path", "/no/such/dir"});
   ExpectError(head + R"("recorded": {"enabled": "yes"}})", {"/recorded/enabled", "\"auto\""});
+  // end-point section (issue 16)
+  ExpectError(head + R"("endpoint": {"enabled": 1}})", {"/endpoint/enabled", "true or false"});
+  ExpectError(head + R"("endpoint": {"w_in": 0}})", {"/endpoint/w_in"});
+  ExpectError(head + R"("endpoint": {"compare_fixed_f_ms": 0}})", {"/endpoint/compare_fixed_f_ms"});
+  ExpectError(head + R"("endpoint": {"epoch": 3}})", {"/endpoint/epoch", "unknown key"});
 }
 
 }  // namespace
