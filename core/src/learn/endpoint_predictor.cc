@@ -230,30 +230,61 @@ EndPointPrediction RolloutEndPointPredictor::Push(int64_t t_us, double x_px, dou
 
 // ---- direct model ------------------------------------------------------------------------------
 
-DirectEndPointPredictor::DirectEndPointPredictor(const EndPointModel& model)
-    : model_(model), net_(model.shape, 1), params_(model.params.begin(), model.params.end()) {
-  EVTRAJ_CHECK(model_.params.size() == model_.shape.parameter_count(),
+DirectEndPointPredictor::DirectEndPointPredictor(const EndPointModel& model) : model_(model) {
+  const EndPointShape& shape = model_.shape;
+  shape.Validate();
+  EVTRAJ_CHECK(model_.params.size() == shape.parameter_count(),
                "DirectEndPointPredictor: the model has ", model_.params.size(),
-               " parameters, its shape needs ", model_.shape.parameter_count());
-  recent_.resize(static_cast<size_t>(model_.shape.w_in) + 1);
-  input_.resize(static_cast<size_t>(model_.shape.w_in) * 3);
+               " parameters, its shape needs ", shape.parameter_count());
+  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const auto layout = EndPointParamLayout(shape);
+  const auto tensor = [&](size_t k) {
+    const ParamTensor& t = layout[k];
+    return Eigen::Map<const RowMat>(model_.params.data() + t.offset, t.rows, t.cols);
+  };
+  w_ih_ = tensor(0).cast<float>();
+  w_hh_ = tensor(1).cast<float>();
+  b_ = (tensor(2) + tensor(3)).cast<float>();
+  w_head_ = tensor(4).cast<float>();
+  b_head_ = tensor(5).cast<float>();
+  const int n = shape.hidden_size;
+  x_.resize(3, shape.w_in);
+  zx_.resize(4 * n, shape.w_in);
+  z_.resize(4 * n);
+  h_.resize(n);
+  c_.resize(n);
+  y_.resize(3);
+  recent_.resize(static_cast<size_t>(shape.w_in) + 1);
+  input_.resize(static_cast<size_t>(shape.w_in) * 3);
 }
 
 EndPointPrediction DirectEndPointPredictor::Push(int64_t t_us, double x_px, double y_px) {
   CheckTime(recent_, count_, t_us, "DirectEndPointPredictor");
   PushRecent(recent_, &count_, recent_.size(), {t_us, x_px, y_px});
-  const int w_in = model_.shape.w_in;
+  const int w_in = model_.shape.w_in, n = model_.shape.hidden_size;
   EndPointInput(std::span<const TrackPoint>(recent_.data(), count_), w_in, input_.data());
   const Normalization& norm = model_.normalization;
   for (int k = 0; k < w_in; ++k)
     for (int c = 0; c < 3; ++c)
-      input_[3 * k + c] = (input_[3 * k + c] - norm.input_mean[c]) / norm.input_std[c];
-  const size_t zero = 0;
-  net_.LoadBatch(input_.data(), nullptr, {&zero, 1});
-  net_.Forward(params_);
-  net_.CopyOutputs(output_);
+      x_(c, k) = static_cast<float>((input_[3 * k + c] - norm.input_mean[c]) / norm.input_std[c]);
+  // the encoder from a zero state (gate order i, f, g, o), input projections all at once.
+  zx_.noalias() = w_ih_ * x_;
+  zx_.colwise() += b_;
+  h_.setZero();
+  c_.setZero();
+  for (int t = 0; t < w_in; ++t) {
+    z_ = zx_.col(t);
+    z_.noalias() += w_hh_ * h_;
+    z_.head(2 * n) = z_.head(2 * n).array().logistic();
+    z_.segment(2 * n, n) = z_.segment(2 * n, n).array().tanh();
+    z_.tail(n) = z_.tail(n).array().logistic();
+    c_ = z_.segment(n, n).cwiseProduct(c_) + z_.head(n).cwiseProduct(z_.segment(2 * n, n));
+    h_ = z_.tail(n).cwiseProduct(c_.array().tanh().matrix());
+  }
+  y_.noalias() = w_head_ * h_;
+  y_ += b_head_;
   double y[3];
-  for (int c = 0; c < 3; ++c) y[c] = output_[c] * norm.target_std[c] + norm.target_mean[c];
+  for (int c = 0; c < 3; ++c) y[c] = y_(c) * norm.target_std[c] + norm.target_mean[c];
   return {true, y[0], y[1], std::max(0.0, y[2])};
 }
 

@@ -10,6 +10,7 @@
 // the current sample, endpoint_metrics.h). One thread per predictor; no state is shared.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -140,8 +141,9 @@ class RolloutEndPointPredictor final : public EndPointPredictor {
   int last_windows_ = 0;
 };
 
-// Answers from the first sample on (EndPointInput pads the start); one network pass per query,
-// nothing allocated after construction.
+// Answers from the first sample on (EndPointInput pads the start); one encoder pass per query as
+// float matrix-vector products (equal to PredictEndPoints to float rounding), nothing allocated
+// after construction.
 class DirectEndPointPredictor final : public EndPointPredictor {
  public:
   explicit DirectEndPointPredictor(const EndPointModel& model);
@@ -150,12 +152,15 @@ class DirectEndPointPredictor final : public EndPointPredictor {
 
  private:
   EndPointModel model_;
-  EndPointNet<float> net_;
-  EndPointNet<float>::Buffer params_;
+  // parameters as column-major float matrices; b = b_ih + b_hh.
+  Eigen::MatrixXf w_ih_, w_hh_, w_head_;
+  Eigen::VectorXf b_, b_head_;
+  // per-query workspaces.
+  Eigen::MatrixXf x_, zx_;
+  Eigen::VectorXf z_, h_, c_, y_;
   std::vector<TrackPoint> recent_;  // the last w_in + 1 samples, oldest first (capacity fixed)
   size_t count_ = 0;
   std::vector<double> input_;
-  double output_[3] = {0, 0, 0};
 };
 
 }  // namespace evtraj
