@@ -47,15 +47,16 @@ void AddEndPointOptions(CLI::App* cmd, const std::shared_ptr<EndPointCommandOpti
 void RunPredictEndPoint(const EndPointCommandOptions& o, const std::filesystem::path& model,
                         const std::filesystem::path& in_path, const std::filesystem::path& out_path,
                         int ball) {
-  const Track track =
-      in_path.extension() == ".txt" ? ReadRecordedTrajectory(in_path) : ReadTrack(in_path, ball, true);
+  const Track track = in_path.extension() == ".txt" ? ReadRecordedTrajectory(in_path)
+                                                    : ReadTrack(in_path, ball, true);
   EVTRAJ_CHECK(!track.empty(), in_path.string(), ": no samples");
   const double m = o.edge_margin_px;
   const EndPointRegion region{m, kAtisWidthPx - 1 - m, m, kAtisHeightPx - 1 - m};
   std::string method = o.method;
   if (method.empty()) {
     EVTRAJ_CHECK(!model.empty(), "predict --end-point: give --model, or --method ballistic");
-    method = model.extension() == ".json" && model.filename() != "model.json" ? "direct" : "rollout";
+    method =
+        model.extension() == ".json" && model.filename() != "model.json" ? "direct" : "rollout";
   }
   std::unique_ptr<EndPointPredictor> predictor;
   if (method == "direct") {

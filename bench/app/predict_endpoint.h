@@ -16,7 +16,8 @@ struct EndPointCommandOptions {
   std::string method;
   // The view the path ends in: the sensor inset by this many px on every side.
   double edge_margin_px = 0;
-  // Ballistic: image gravity px/ms² and table line px (NaN = fitted per window / none), restitution.
+  // Ballistic: image gravity px/ms² and table line px (NaN = fitted per window / none),
+  // restitution.
   double gravity_px_per_ms2 = std::numeric_limits<double>::quiet_NaN();
   double table_line_px = std::numeric_limits<double>::quiet_NaN();
   double restitution = 0.8;

@@ -75,12 +75,15 @@ TEST(EndPointWindows, PaddedAtTheStartThenSliding) {
   ASSERT_EQ(w.size(), 4u);
   EXPECT_EQ(w.w_out, 1);
   // sample 0: the first sample twice, dT 0; target (7, 8, 6 ms).
-  EXPECT_EQ(std::vector<double>(w.input(0), w.input(0) + 6), (std::vector<double>{1, 2, 0, 1, 2, 0}));
+  EXPECT_EQ(std::vector<double>(w.input(0), w.input(0) + 6),
+            (std::vector<double>{1, 2, 0, 1, 2, 0}));
   EXPECT_EQ(std::vector<double>(w.target(0), w.target(0) + 3), (std::vector<double>{7, 8, 6}));
   // sample 1: samples 0, 1 (dT of sample 0 unknown: 0).
-  EXPECT_EQ(std::vector<double>(w.input(1), w.input(1) + 6), (std::vector<double>{1, 2, 0, 3, 4, 1}));
+  EXPECT_EQ(std::vector<double>(w.input(1), w.input(1) + 6),
+            (std::vector<double>{1, 2, 0, 3, 4, 1}));
   // sample 3: samples 2, 3 with their own dT (2 ms, 3 ms); 0 ms left.
-  EXPECT_EQ(std::vector<double>(w.input(3), w.input(3) + 6), (std::vector<double>{5, 6, 2, 7, 8, 3}));
+  EXPECT_EQ(std::vector<double>(w.input(3), w.input(3) + 6),
+            (std::vector<double>{5, 6, 2, 7, 8, 3}));
   EXPECT_EQ(w.target(3)[2], 0);
   EXPECT_EQ(w.t_now_us[2], 3000);
   EXPECT_EQ(MakeEndPointWindows({t}, 2, {}, 5).size(), 0u);

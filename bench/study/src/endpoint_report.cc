@@ -67,7 +67,8 @@ void EndPointMarkdown(const BenchConfig& config, const json& results, std::ostri
     const json& methods = e["recorded"]["methods"];
     if (methods.contains("peer") && !methods["peer"].empty()) {
       const json& peer = methods["peer"];
-      md << "Against the issue's target (median <= 15 px, better than the peer in every fifth):\n\n";
+      md << "Against the issue's target (median <= 15 px, better than the peer in every "
+            "fifth):\n\n";
       for (const auto& [name, what] : kMethods) {
         if (std::string(name) == "peer" || !methods.contains(name) || methods[name].empty())
           continue;
@@ -90,12 +91,11 @@ void EndPointMarkdown(const BenchConfig& config, const json& results, std::ostri
           "fixed-rate samples (F = "
        << Fmt(json(config.endpoint.compare_fixed_f_ms), 0)
        << " ms); median over throws of the per-throw mean error (px).\n\n| method | "
-       << sf["spatial"].get<std::string>() << " | F = "
-       << Fmt(json(config.endpoint.compare_fixed_f_ms), 0) << " ms |\n|---|---|---|\n";
+       << sf["spatial"].get<std::string>()
+       << " | F = " << Fmt(json(config.endpoint.compare_fixed_f_ms), 0) << " ms |\n|---|---|---|\n";
     for (const char* m : {"direct_recorded", "ballistic"}) {
-      md << "| " << m << " | " << Fmt(sf["spatial_methods"][m].value("median_px", json()))
-         << " | " << Fmt(sf["fixed_methods"].value(m, json::object()).value("median_px", json()))
-         << " |\n";
+      md << "| " << m << " | " << Fmt(sf["spatial_methods"][m].value("median_px", json())) << " | "
+         << Fmt(sf["fixed_methods"].value(m, json::object()).value("median_px", json())) << " |\n";
     }
     md << "\n![end point vs time to go, recorded](endpoint_to_go_recorded.png)\n\n";
   }

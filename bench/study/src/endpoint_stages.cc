@@ -25,7 +25,7 @@ using json = nlohmann::json;
 
 namespace {
 
-const CodeModules kEndPointCode = {"core_util",  "core_events",   "core_track",     "core_learn",
+const CodeModules kEndPointCode = {"core_util",     "core_events", "core_track",    "core_learn",
                                    "stage_windows", "stage_learn", "stage_endpoint"};
 
 // Error by time to go, pooled over throws: bins of 100 ms of the true time left.
@@ -106,10 +106,13 @@ EndPointModel TrainDirect(const StageContext& context, const WindowSet& train,
   o.quiet = context.quiet;
   const EndPointTrainSummary s = TrainEndPointModel(train, validation, o, &model);
   SaveEndPointModel(model, file);
-  *summary = {{"ok", s.ok},         {"message", s.message},
-              {"epochs", s.epochs_done}, {"best_epoch", s.best_epoch},
+  *summary = {{"ok", s.ok},
+              {"message", s.message},
+              {"epochs", s.epochs_done},
+              {"best_epoch", s.best_epoch},
               {"best_val_loss", NumberOrNull(s.best_val_loss)},
-              {"train_windows", train.size()}, {"validation_windows", validation.size()},
+              {"train_windows", train.size()},
+              {"validation_windows", validation.size()},
               {"seconds", s.seconds}};
   return model;
 }
@@ -233,9 +236,8 @@ StageOutput RecordedFoldStage(const StageContext& context, const StageOutput& sy
                               const std::string& recorded_hash, const RunWindows& main,
                               const std::vector<Track>& recorded, int fold) {
   const BenchConfig& c = *context.config;
-  json options = {{"run", RunOptionsJson(c, main.run)},
-                  {"endpoint", EndPointOptionsJson(c)},
-                  {"fold", fold}};
+  json options = {
+      {"run", RunOptionsJson(c, main.run)}, {"endpoint", EndPointOptionsJson(c)}, {"fold", fold}};
   StageKey key = KeyOf("endpoint_recorded",
                        {{"endpoint_synthetic", synthetic_stage.key.hash},
                         {"recorded_run", recorded_run.key.hash},
@@ -258,17 +260,16 @@ StageOutput RecordedFoldStage(const StageContext& context, const StageOutput& sy
     if (!context.quiet)
       std::fprintf(stderr, "end point, recorded fold %d: %zu recorded + %zu synthetic windows\n",
                    fold, train_w.size(), synthetic_w.size());
-    const EndPointModel direct_recorded = TrainDirect(
-        context, train_w, validation_w, dir / "endpoint_model_recorded.json",
-        &summary["training"]["recorded"]);
-    const EndPointModel direct_both = TrainDirect(
-        context, ConcatWindows(synthetic_w, train_w), validation_w,
-        dir / "endpoint_model_both.json", &summary["training"]["both"]);
+    const EndPointModel direct_recorded =
+        TrainDirect(context, train_w, validation_w, dir / "endpoint_model_recorded.json",
+                    &summary["training"]["recorded"]);
+    const EndPointModel direct_both =
+        TrainDirect(context, ConcatWindows(synthetic_w, train_w), validation_w,
+                    dir / "endpoint_model_both.json", &summary["training"]["both"]);
     const EndPointModel direct_synthetic = LoadEndPointModel(synthetic_stage.dir);
 
     const EndPointRegion region_recorded = RegionOf(train.ends);
-    const EndPointRegion region_synthetic =
-        RegionFromJson(synthetic_stage.summary["region_px"]);
+    const EndPointRegion region_synthetic = RegionFromJson(synthetic_stage.summary["region_px"]);
     std::vector<TrackPoint> both_ends = train.ends;
     both_ends.insert(both_ends.end(), synthetic_train.ends.begin(), synthetic_train.ends.end());
     const EndPointRegion region_both = RegionOf(both_ends);
@@ -276,8 +277,8 @@ StageOutput RecordedFoldStage(const StageContext& context, const StageOutput& sy
                             {"synthetic", RegionJson(region_synthetic)},
                             {"both", RegionJson(region_both)}};
     BallisticEndPointOptions b;
-    b.ballistic = FitBallisticOn(dataset.train, c.baselines.restitution,
-                                 &summary["ballistic_fitted"]);
+    b.ballistic =
+        FitBallisticOn(dataset.train, c.baselines.restitution, &summary["ballistic_fitted"]);
     b.region = region_recorded;
 
     std::vector<std::pair<std::string, std::unique_ptr<EndPointPredictor>>> methods;
@@ -366,7 +367,8 @@ void Pool(const std::vector<json>& stages, const char* part, json* table, json* 
   }
   for (const auto& [name, list] : per_throw) {
     (*table)[name] = SummaryJson(list);
-    json curve = {{"to_go_ms", json::array()}, {"mean_px", json::array()}, {"points", json::array()}};
+    json curve = {
+        {"to_go_ms", json::array()}, {"mean_px", json::array()}, {"points", json::array()}};
     for (int b = 0; b < kToGoBins; ++b) {
       if (count[name][b] == 0) continue;
       curve["to_go_ms"].push_back((b + 0.5) * kToGoBinMs);
@@ -401,7 +403,8 @@ json EndPointStudy(const StageContext& context, const StageOutput& tracked,
   (*timings)["endpoint/synthetic"] = syn.compute_seconds;
   json table = json::object(), to_go = json::object();
   Pool({syn.summary}, "test", &table, &to_go);
-  out["synthetic"] = {{"methods", table}, {"to_go", to_go},
+  out["synthetic"] = {{"methods", table},
+                      {"to_go", to_go},
                       {"training", syn.summary["training"]},
                       {"region_px", syn.summary["region_px"]}};
   if (!c.recorded.enabled || main.recorded_folds.empty()) return out;

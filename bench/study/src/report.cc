@@ -7,6 +7,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "endpoint_stages.h"
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/learn/predictor.h"
 #include "evtraj/core/learn/windows.h"
@@ -15,7 +16,6 @@
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/plot/line_plot.h"
 #include "evtraj/plot/trajectory_plot.h"
-#include "endpoint_stages.h"
 #include "stages.h"
 
 namespace evtraj::study {
@@ -579,9 +579,9 @@ void WriteReport(const BenchConfig& config, const json& results, const ReportInp
   WritePlots(config, results, inputs, results_dir);
   EndPointPlots(results, results_dir);
   std::ostringstream md;
-  for (auto* section : {HeaderMarkdown, Fig5aMarkdown, Fig4Markdown, MainRunMarkdown,
-                        FidelityMarkdown, SimToRealMarkdown, ComparisonsMarkdown, EndPointMarkdown,
-                        TimingsMarkdown})
+  for (auto* section :
+       {HeaderMarkdown, Fig5aMarkdown, Fig4Markdown, MainRunMarkdown, FidelityMarkdown,
+        SimToRealMarkdown, ComparisonsMarkdown, EndPointMarkdown, TimingsMarkdown})
     section(config, results, md);
   WriteFileAtomic(results_dir / "report.md", md.str());
 }

@@ -19,8 +19,8 @@ EndPointTrajectoryScore ScoreEndPointTrajectory(const Track& track,
                                                 std::span<const EndPointPrediction> predictions,
                                                 const TrackPoint& end) {
   EVTRAJ_CHECK(!track.empty(), "ScoreEndPointTrajectory: empty trajectory");
-  EVTRAJ_CHECK(predictions.size() == track.size(), "ScoreEndPointTrajectory: ",
-               predictions.size(), " predictions for a trajectory of ", track.size(),
+  EVTRAJ_CHECK(predictions.size() == track.size(), "ScoreEndPointTrajectory: ", predictions.size(),
+               " predictions for a trajectory of ", track.size(),
                " points; expected one per point");
   const int64_t t0 = track.front().t_us;
   const double span_us = static_cast<double>(end.t_us - t0);
@@ -48,7 +48,8 @@ EndPointTrajectoryScore ScoreEndPointTrajectory(const Track& track,
     sum_ms += err_ms;
     int part = 0;
     if (span_us > 0) {
-      part = static_cast<int>(std::floor(kEndPointParts * static_cast<double>(p.t_us - t0) / span_us));
+      part =
+          static_cast<int>(std::floor(kEndPointParts * static_cast<double>(p.t_us - t0) / span_us));
       part = std::clamp(part, 0, kEndPointParts - 1);
     }
     part_px[part] += err_px;

@@ -30,9 +30,9 @@ void CheckSet(const WindowSet& set, const EndPointShape& shape, const char* what
   EVTRAJ_CHECK(set.w_in == shape.w_in && set.w_out == 1, "end-point training: ", what,
                " windows are ", set.w_in, " -> ", set.w_out, " samples, the model expects ",
                shape.w_in, " -> 1 (MakeEndPointWindows)");
-  EVTRAJ_CHECK(set.inputs.size() == set.size() * set.w_in * 3 && set.targets.size() == set.size() * 3,
-               "end-point training: ", what, " window arrays do not match its ", set.size(),
-               " windows");
+  EVTRAJ_CHECK(
+      set.inputs.size() == set.size() * set.w_in * 3 && set.targets.size() == set.size() * 3,
+      "end-point training: ", what, " window arrays do not match its ", set.size(), " windows");
 }
 
 const WindowSet& Normalised(const WindowSet& set, const Normalization& norm, WindowSet* storage) {
@@ -75,8 +75,7 @@ void EndPointTrainOptions::Validate() const {
 }
 
 EndPointTrainSummary TrainEndPointModel(const WindowSet& train, const WindowSet& validation,
-                                        const EndPointTrainOptions& options,
-                                        EndPointModel* model) {
+                                        const EndPointTrainOptions& options, EndPointModel* model) {
   options.Validate();
   EVTRAJ_CHECK(model != nullptr, "end-point training: null model");
   const EndPointShape shape = model->shape;
@@ -87,7 +86,8 @@ EndPointTrainSummary TrainEndPointModel(const WindowSet& train, const WindowSet&
   const Normalization norm = train.normalized ? train.normalization : ComputeNormalization(train);
   WindowSet train_store, val_store;
   const WindowSet& tn = Normalised(train, norm, &train_store);
-  const WindowSet& vn = validation.size() > 0 ? Normalised(validation, norm, &val_store) : validation;
+  const WindowSet& vn =
+      validation.size() > 0 ? Normalised(validation, norm, &val_store) : validation;
   if (model->params.empty()) model->params = InitEndPointParams(shape, options.seed);
   const size_t num_params = shape.parameter_count();
   EVTRAJ_CHECK(model->params.size() == num_params, "end-point training: the model has ",
@@ -182,8 +182,9 @@ EndPointTrainSummary TrainEndPointModel(const WindowSet& train, const WindowSet&
 std::vector<double> PredictEndPoints(const EndPointModel& model, const WindowSet& windows) {
   EVTRAJ_CHECK(!windows.normalized, "PredictEndPoints: windows must be in original units");
   CheckSet(windows, model.shape, "prediction");
-  EVTRAJ_CHECK(model.params.size() == model.shape.parameter_count(), "PredictEndPoints: the model has ",
-               model.params.size(), " parameters, its shape needs ", model.shape.parameter_count());
+  EVTRAJ_CHECK(model.params.size() == model.shape.parameter_count(),
+               "PredictEndPoints: the model has ", model.params.size(),
+               " parameters, its shape needs ", model.shape.parameter_count());
   WindowSet normalised = windows;
   Normalize(normalised, model.normalization);
   const int chunk = 256;
@@ -211,8 +212,8 @@ void SaveEndPointModel(const EndPointModel& model, const fs::path& path) {
   j["params"] = model.params;  // nlohmann writes doubles with round-trip precision
   j["training"] = {{"epochs_done", model.epochs_done},
                    {"best_epoch", model.best_epoch},
-                   {"best_val_loss", std::isfinite(model.best_val_loss) ? json(model.best_val_loss)
-                                                                        : json(nullptr)},
+                   {"best_val_loss",
+                    std::isfinite(model.best_val_loss) ? json(model.best_val_loss) : json(nullptr)},
                    {"seed", model.seed},
                    {"train_windows", model.train_windows}};
   WriteFileAtomic(file, j.dump(1) + "\n");

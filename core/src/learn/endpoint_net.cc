@@ -42,9 +42,12 @@ size_t EndPointShape::parameter_count() const {
 std::vector<ParamTensor> EndPointParamLayout(const EndPointShape& shape) {
   const int g = 4 * shape.hidden_size;
   std::vector<ParamTensor> layout = {
-      {"encoder.weight_ih_l0", g, kChannels, 0}, {"encoder.weight_hh_l0", g, shape.hidden_size, 0},
-      {"encoder.bias_ih_l0", g, 1, 0},           {"encoder.bias_hh_l0", g, 1, 0},
-      {"head.weight", kChannels, shape.hidden_size, 0}, {"head.bias", kChannels, 1, 0},
+      {"encoder.weight_ih_l0", g, kChannels, 0},
+      {"encoder.weight_hh_l0", g, shape.hidden_size, 0},
+      {"encoder.bias_ih_l0", g, 1, 0},
+      {"encoder.bias_hh_l0", g, 1, 0},
+      {"head.weight", kChannels, shape.hidden_size, 0},
+      {"head.bias", kChannels, 1, 0},
   };
   size_t offset = 0;
   for (auto& t : layout) {

@@ -107,8 +107,7 @@ std::vector<EndPointPrediction> PredictAtTrackerPoints(EndPointPredictor& predic
       last_t_us = s.t_us;
     }
     EndPointPrediction now = last;
-    if (now.valid)
-      now.time_left_ms = std::max(0.0, now.time_left_ms - (p.t_us - last_t_us) * 1e-3);
+    if (now.valid) now.time_left_ms = std::max(0.0, now.time_left_ms - (p.t_us - last_t_us) * 1e-3);
     out.push_back(now);
   }
   return out;

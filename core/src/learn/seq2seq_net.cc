@@ -94,9 +94,9 @@ void Seq2SeqNet<T>::Forward(const T* p) {
   he.leftCols(b).setZero();
   ce.leftCols(b).setZero();
   for (int t = 0; t < ti; ++t) {
-    detail::CellForward(w_hh_e, ge.middleCols(t * b, b), he.middleCols(t * b, b), ce.middleCols(t * b, b),
-                he.middleCols((t + 1) * b, b), ce.middleCols((t + 1) * b, b),
-                tce.middleCols(t * b, b), n);
+    detail::CellForward(w_hh_e, ge.middleCols(t * b, b), he.middleCols(t * b, b),
+                        ce.middleCols(t * b, b), he.middleCols((t + 1) * b, b),
+                        ce.middleCols((t + 1) * b, b), tce.middleCols(t * b, b), n);
   }
 
   // decoder from the encoder's final state.
@@ -106,9 +106,9 @@ void Seq2SeqNet<T>::Forward(const T* p) {
   hd.leftCols(b) = he.rightCols(b);
   cd.leftCols(b) = ce.rightCols(b);
   const auto step = [&](int t) {
-    detail::CellForward(w_hh_d, gd.middleCols(t * b, b), hd.middleCols(t * b, b), cd.middleCols(t * b, b),
-                hd.middleCols((t + 1) * b, b), cd.middleCols((t + 1) * b, b),
-                tcd.middleCols(t * b, b), n);
+    detail::CellForward(w_hh_d, gd.middleCols(t * b, b), hd.middleCols(t * b, b),
+                        cd.middleCols(t * b, b), hd.middleCols((t + 1) * b, b),
+                        cd.middleCols((t + 1) * b, b), tcd.middleCols(t * b, b), n);
   };
   if (shape_.decoder == DecoderInput::kAutoregressive) {
     MapM<T> u(u_.data(), out, to * b);
@@ -185,8 +185,8 @@ void Seq2SeqNet<T>::Backward(const T* p, T scale, T* grad) {
     } else {
       dh += dhh.middleCols(t * b, b);
     }
-    detail::CellBackward(gd.middleCols(t * b, b), cd.middleCols(t * b, b), tcd.middleCols(t * b, b), dh, dc,
-                 tmp, n);
+    detail::CellBackward(gd.middleCols(t * b, b), cd.middleCols(t * b, b), tcd.middleCols(t * b, b),
+                         dh, dc, tmp, n);
     dh.noalias() = w_hh_d.transpose() * gd.middleCols(t * b, b);
   }
   dw_head.noalias() = dy * hd.rightCols(to * b).transpose();
@@ -214,8 +214,8 @@ void Seq2SeqNet<T>::Backward(const T* p, T scale, T* grad) {
 
   // encoder: only its final state reaches the loss.
   for (int t = ti - 1; t >= 0; --t) {
-    detail::CellBackward(ge.middleCols(t * b, b), ce.middleCols(t * b, b), tce.middleCols(t * b, b), dh, dc,
-                 tmp, n);
+    detail::CellBackward(ge.middleCols(t * b, b), ce.middleCols(t * b, b), tce.middleCols(t * b, b),
+                         dh, dc, tmp, n);
     if (t > 0) dh.noalias() = w_hh_e.transpose() * ge.middleCols(t * b, b);
   }
   dw_hh_e.noalias() = ge * he.leftCols(ti * b).transpose();

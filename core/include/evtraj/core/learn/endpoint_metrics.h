@@ -82,6 +82,7 @@ EndPointSummary SummarizeEndPointScores(std::span<const EndPointTrajectoryScore>
 
 // The peer's own predictions stored in columns 4-6 of a recorded file (recorded.h): c4 = minus the
 // predicted time left (s), c5, c6 = predicted end x, y (px); one per line, all valid.
-std::vector<EndPointPrediction> PeerEndPointPredictions(std::span<const std::array<double, 3>> c456);
+std::vector<EndPointPrediction> PeerEndPointPredictions(
+    std::span<const std::array<double, 3>> c456);
 
 }  // namespace evtraj
