@@ -90,6 +90,9 @@ target_include_directories(bench_stage_key_test PRIVATE ${PROJECT_SOURCE_DIR}/be
 add_test(NAME bench_baseline_cli
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench/baseline_cli_test.sh $<TARGET_FILE:evtraj>)
 set_tests_properties(bench_baseline_cli PROPERTIES LABELS "bench")
+add_test(NAME bench_endpoint_cli
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench/endpoint_cli_test.sh $<TARGET_FILE:evtraj>)
+set_tests_properties(bench_endpoint_cli PROPERTIES LABELS "bench")
 
 # The CI regression of RMSE: the `ci` study end to end (simulate, emulate, track, sample, train,
 # evaluate), compared with the committed baseline. Refresh deliberately with
