@@ -1,5 +1,8 @@
-// One LSTM cell step forward and back on Eigen blocks (PyTorch gate order i, f, g, o), shared by
-// the seq2seq net and the end-point net. Internal to core_learn.
+// One LSTM cell step forward and back on Eigen blocks (PyTorch gate order i, f, g, o) for the
+// end-point net: the same cell as seq2seq_net.cc's, which keeps its own copy in an anonymous
+// namespace because moving it here changed GCC's inlining there, and with it the floating-point
+// contraction and the bits of results/ci (checked: 2 of 10 CI figures moved). Internal to
+// core_learn.
 #pragma once
 
 #include <Eigen/Core>

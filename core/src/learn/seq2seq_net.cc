@@ -1,7 +1,6 @@
 #include "evtraj/core/learn/seq2seq_net.h"
 
 #include "evtraj/core/util/error.h"
-#include "lstm_cell.h"
 
 namespace evtraj {
 
@@ -17,6 +16,42 @@ template <typename T>
 using MapV = Eigen::Map<Eigen::Matrix<T, Eigen::Dynamic, 1>>;
 template <typename T>
 using CMapV = Eigen::Map<const Eigen::Matrix<T, Eigen::Dynamic, 1>>;
+
+// One LSTM step: g holds W_ih x + b on entry, the activated gates i, f, g, o on exit.
+template <class W, class G, class HP, class CP, class HN, class CN, class TC>
+void CellForward(const W& w_hh, G&& g, const HP& h_prev, const CP& c_prev, HN&& h, CN&& c, TC&& tc,
+                 int n) {
+  g.noalias() += w_hh * h_prev;
+  g.topRows(2 * n) = g.topRows(2 * n).array().logistic();
+  g.middleRows(2 * n, n) = g.middleRows(2 * n, n).array().tanh();
+  g.bottomRows(n) = g.bottomRows(n).array().logistic();
+  c = g.middleRows(n, n).cwiseProduct(c_prev) + g.topRows(n).cwiseProduct(g.middleRows(2 * n, n));
+  tc = c.array().tanh();
+  h = g.bottomRows(n).cwiseProduct(tc);
+}
+
+// Back through one LSTM step. On entry g holds the activated gates, dh = dL/dh_t (all paths),
+// dc = dL/dc_t from the future; on exit g holds dL/dz_t and dc = dL/dc_{t-1}.
+template <class G, class CP, class TC, class DH, class DC, class TMP>
+void CellBackward(G&& g, const CP& c_prev, const TC& tc, const DH& dh, DC&& dc, TMP&& tmp, int n) {
+  using T = typename std::decay_t<G>::Scalar;
+  auto i = g.topRows(n).array();
+  auto f = g.middleRows(n, n).array();
+  auto gg = g.middleRows(2 * n, n).array();
+  auto o = g.bottomRows(n).array();
+  auto dca = dc.array();
+  auto tmpa = tmp.array();
+  const auto tca = tc.array();
+  const auto dha = dh.array();
+  dca += dha * o * (T(1) - tca.square());
+  o = dha * tca * o * (T(1) - o);
+  tmpa = dca * i;
+  i = dca * gg * i * (T(1) - i);
+  gg = tmpa * (T(1) - gg.square());
+  tmpa = dca * f;
+  f = dca * c_prev.array() * f * (T(1) - f);
+  dca = tmpa;
+}
 
 }  // namespace
 
@@ -94,9 +129,9 @@ void Seq2SeqNet<T>::Forward(const T* p) {
   he.leftCols(b).setZero();
   ce.leftCols(b).setZero();
   for (int t = 0; t < ti; ++t) {
-    detail::CellForward(w_hh_e, ge.middleCols(t * b, b), he.middleCols(t * b, b),
-                        ce.middleCols(t * b, b), he.middleCols((t + 1) * b, b),
-                        ce.middleCols((t + 1) * b, b), tce.middleCols(t * b, b), n);
+    CellForward(w_hh_e, ge.middleCols(t * b, b), he.middleCols(t * b, b), ce.middleCols(t * b, b),
+                he.middleCols((t + 1) * b, b), ce.middleCols((t + 1) * b, b),
+                tce.middleCols(t * b, b), n);
   }
 
   // decoder from the encoder's final state.
@@ -106,9 +141,9 @@ void Seq2SeqNet<T>::Forward(const T* p) {
   hd.leftCols(b) = he.rightCols(b);
   cd.leftCols(b) = ce.rightCols(b);
   const auto step = [&](int t) {
-    detail::CellForward(w_hh_d, gd.middleCols(t * b, b), hd.middleCols(t * b, b),
-                        cd.middleCols(t * b, b), hd.middleCols((t + 1) * b, b),
-                        cd.middleCols((t + 1) * b, b), tcd.middleCols(t * b, b), n);
+    CellForward(w_hh_d, gd.middleCols(t * b, b), hd.middleCols(t * b, b), cd.middleCols(t * b, b),
+                hd.middleCols((t + 1) * b, b), cd.middleCols((t + 1) * b, b),
+                tcd.middleCols(t * b, b), n);
   };
   if (shape_.decoder == DecoderInput::kAutoregressive) {
     MapM<T> u(u_.data(), out, to * b);
@@ -185,8 +220,8 @@ void Seq2SeqNet<T>::Backward(const T* p, T scale, T* grad) {
     } else {
       dh += dhh.middleCols(t * b, b);
     }
-    detail::CellBackward(gd.middleCols(t * b, b), cd.middleCols(t * b, b), tcd.middleCols(t * b, b),
-                         dh, dc, tmp, n);
+    CellBackward(gd.middleCols(t * b, b), cd.middleCols(t * b, b), tcd.middleCols(t * b, b), dh, dc,
+                 tmp, n);
     dh.noalias() = w_hh_d.transpose() * gd.middleCols(t * b, b);
   }
   dw_head.noalias() = dy * hd.rightCols(to * b).transpose();
@@ -214,8 +249,8 @@ void Seq2SeqNet<T>::Backward(const T* p, T scale, T* grad) {
 
   // encoder: only its final state reaches the loss.
   for (int t = ti - 1; t >= 0; --t) {
-    detail::CellBackward(ge.middleCols(t * b, b), ce.middleCols(t * b, b), tce.middleCols(t * b, b),
-                         dh, dc, tmp, n);
+    CellBackward(ge.middleCols(t * b, b), ce.middleCols(t * b, b), tce.middleCols(t * b, b), dh, dc,
+                 tmp, n);
     if (t > 0) dh.noalias() = w_hh_e.transpose() * ge.middleCols(t * b, b);
   }
   dw_hh_e.noalias() = ge * he.leftCols(ti * b).transpose();
