@@ -1,8 +1,7 @@
 // One LSTM cell step forward and back on Eigen blocks (PyTorch gate order i, f, g, o) for the
-// end-point net: the same cell as seq2seq_net.cc's, which keeps its own copy in an anonymous
-// namespace because moving it here changed GCC's inlining there, and with it the floating-point
-// contraction and the bits of results/ci (checked: 2 of 10 CI figures moved). Internal to
-// core_learn.
+// end-point net: a copy of seq2seq_net.cc's (left untouched in its anonymous namespace so this
+// branch does not change the seq2seq build); folding the two into this header is a follow-up.
+// Internal to core_learn.
 #pragma once
 
 #include <Eigen/Core>
