@@ -11,6 +11,7 @@ add_executable(evtraj
   app/cmd_evaluate.cc
   app/cmd_baseline.cc
   app/cmd_predict.cc
+  app/cmd_predict_endpoint.cc
   app/cmd_bench.cc
   app/cmd_calibrate.cc
   app/cmd_export.cc
@@ -45,6 +46,7 @@ evtraj_code_hash(stage_windows ${CMAKE_CURRENT_SOURCE_DIR}/study/src/run_windows
                  ${CMAKE_CURRENT_SOURCE_DIR}/study/src/stages.h)
 evtraj_code_hash(stage_learn ${CMAKE_CURRENT_SOURCE_DIR}/study/src/learn_stages.cc
                  ${CMAKE_CURRENT_SOURCE_DIR}/study/src/score.cc)
+evtraj_code_hash(stage_endpoint ${CMAKE_CURRENT_SOURCE_DIR}/study/src/endpoint_stages.cc)
 evtraj_code_hash_generate(${CMAKE_CURRENT_BINARY_DIR}/code_hash_table.cc)
 add_custom_target(evtraj_build_info
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/build_info.cc -DROOT=${PROJECT_SOURCE_DIR}
@@ -82,6 +84,8 @@ add_library(evtraj_study_driver
   study/src/export.cc
   study/src/open_score.cc
   study/src/online_replay.cc
+  study/src/endpoint_stages.cc
+  study/src/endpoint_report.cc
 )
 add_library(evtraj::study_driver ALIAS evtraj_study_driver)
 target_include_directories(evtraj_study_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study/include)
@@ -106,6 +110,9 @@ if(EVTRAJ_BUILD_BENCHMARKS)
   # LSTM: training windows/s (1 and 2 threads), GFLOP/s, asynchronous query latency
   add_executable(evtraj_bench_lstm micro/lstm_benchmark.cc)
   target_link_libraries(evtraj_bench_lstm PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
+  # end point: latency of one end-point query (direct, seq2seq rollout, ballistic), one thread
+  add_executable(evtraj_bench_endpoint micro/endpoint_benchmark.cc)
+  target_link_libraries(evtraj_bench_endpoint PRIVATE evtraj::core benchmark::benchmark evtraj_warnings)
   # emulator: frames rendered/s, pixel-model frames/s and events/s, simulate->render->emulate chain
   add_executable(evtraj_bench_emulator micro/emulator_benchmark.cc)
   target_link_libraries(evtraj_bench_emulator PRIVATE evtraj::emulator evtraj::sim benchmark::benchmark evtraj_warnings)

@@ -60,6 +60,10 @@ evtraj_test(core/lstm_gradient LIBS evtraj::core)
 evtraj_test(core/lstm_train LIBS evtraj::core)
 evtraj_test(core/lstm_model_file LIBS evtraj::core)
 evtraj_test(core/lstm_predictor LIBS evtraj::core)
+# core: end-point prediction (issue 16)
+evtraj_test(core/endpoint_metrics LIBS evtraj::core)
+evtraj_test(core/endpoint_net LIBS evtraj::core)
+evtraj_test(core/endpoint_predictor LIBS evtraj::core)
 
 # sim: scenes, camera, simulator
 evtraj_test(sim/camera LIBS evtraj::scene)
@@ -88,6 +92,9 @@ target_include_directories(bench_stage_key_test PRIVATE ${PROJECT_SOURCE_DIR}/be
 add_test(NAME bench_baseline_cli
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench/baseline_cli_test.sh $<TARGET_FILE:evtraj>)
 set_tests_properties(bench_baseline_cli PROPERTIES LABELS "bench")
+add_test(NAME bench_endpoint_cli
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench/endpoint_cli_test.sh $<TARGET_FILE:evtraj>)
+set_tests_properties(bench_endpoint_cli PROPERTIES LABELS "bench")
 
 # The CI regression of RMSE: the `ci` study end to end (simulate, emulate, track, sample, train,
 # evaluate), compared with the committed baseline. Refresh deliberately with

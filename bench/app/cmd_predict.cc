@@ -6,6 +6,7 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/predict_endpoint.h"
 #include "app/predict_modes.h"
 #include "evtraj/core/learn/async_predictor.h"
 #include "evtraj/core/learn/model_file.h"
@@ -63,7 +64,8 @@ void AddPredictCommand(CLI::App& app) {
       "predict",
       "Asynchronous predictions along one trajectory file, as a CSV with columns "
       "t_now_us,k,t_us,u_px,v_px,toa_ms");
-  cmd->add_option("--model", o->model_dir, "Model folder or its model.json (required)")->required();
+  cmd->add_option("--model", o->model_dir,
+                  "Model folder or its model.json (required; with --end-point see --method)");
   cmd->add_option("--in", o->in_path, "Trajectory CSV (t_us,u_px,v_px)");
   cmd->add_option("--out", o->out_path, "Predictions file to write");
   cmd->add_option("--ball", o->ball, "Ball index in a ground-truth file");
@@ -72,7 +74,17 @@ void AddPredictCommand(CLI::App& app) {
   cmd->add_option("--set", o->set, "With --windows: the set predicted");
   cmd->add_flag("--serve", o->serve,
                 "Serve the asynchronous predictor on stdin/stdout (evtraj score --online)");
-  cmd->callback([o] { RunPredict(*o); });
+  auto e = std::make_shared<EndPointCommandOptions>();
+  AddEndPointOptions(cmd, e);
+  cmd->callback([o, e] {
+    if (e->enabled) {
+      EVTRAJ_CHECK(!o->in_path.empty() && !o->out_path.empty(),
+                   "predict --end-point: --in and --out are required");
+      return RunPredictEndPoint(*e, o->model_dir, o->in_path, o->out_path, o->ball);
+    }
+    EVTRAJ_CHECK(!o->model_dir.empty(), "predict: --model is required");
+    RunPredict(*o);
+  });
 }
 
 }  // namespace evtraj::app

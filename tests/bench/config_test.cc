@@ -119,6 +119,11 @@ TEST(BenchConfig, ErrorsNameFilePathAndExpectation) {
               {"/recorded/finetune/learning_rates", "at least one"});
   ExpectError(head + R"("recorded": {"finetune": {"lr": 0.1}}})",
               {"/recorded/finetune/lr", "unknown key"});
+  // end-point section (issue 16)
+  ExpectError(head + R"("endpoint": {"enabled": 1}})", {"/endpoint/enabled", "true or false"});
+  ExpectError(head + R"("endpoint": {"w_in": 0}})", {"/endpoint/w_in"});
+  ExpectError(head + R"("endpoint": {"compare_fixed_f_ms": 0}})", {"/endpoint/compare_fixed_f_ms"});
+  ExpectError(head + R"("endpoint": {"epoch": 3}})", {"/endpoint/epoch", "unknown key"});
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "endpoint_stages.h"
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/learn/predictor.h"
 #include "evtraj/core/learn/windows.h"
@@ -587,9 +588,11 @@ void TimingsMarkdown(const BenchConfig& config, const json& results, std::ostrin
 void WriteReport(const BenchConfig& config, const json& results, const ReportInputs& inputs,
                  const fs::path& results_dir) {
   WritePlots(config, results, inputs, results_dir);
+  EndPointPlots(results, results_dir);
   std::ostringstream md;
-  for (auto* section : {HeaderMarkdown, Fig5aMarkdown, Fig4Markdown, MainRunMarkdown,
-                        FidelityMarkdown, SimToRealMarkdown, ComparisonsMarkdown, TimingsMarkdown})
+  for (auto* section :
+       {HeaderMarkdown, Fig5aMarkdown, Fig4Markdown, MainRunMarkdown, FidelityMarkdown,
+        SimToRealMarkdown, ComparisonsMarkdown, EndPointMarkdown, TimingsMarkdown})
     section(config, results, md);
   WriteFileAtomic(results_dir / "report.md", md.str());
 }
