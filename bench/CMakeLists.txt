@@ -33,7 +33,7 @@ target_include_directories(evtraj_plot PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plot/i
 target_compile_features(evtraj_plot PUBLIC cxx_std_20)
 target_link_libraries(evtraj_plot
   PUBLIC evtraj::core
-  PRIVATE OpenCV::core OpenCV::imgproc OpenCV::imgcodecs evtraj_warnings)
+  PRIVATE evtraj::image_io OpenCV::core OpenCV::imgproc evtraj_warnings)
 
 # study: the stage cache, bench configs and code hashes the study driver is built on.
 # each stage's own source is part of its key (stage_util.cc: KeyOf lists them per stage)

@@ -44,6 +44,32 @@ target_compile_definitions(evtraj_render PRIVATE
 # whatever links the renderer gets the module built
 add_dependencies(evtraj_render evtraj_osmesa)
 
+# libevtraj_opencv_io.so — OpenCV's imgcodecs and videoio (with ffmpeg, GDAL, ...: ~240 shared
+# libraries), a module loaded (dlopen) by the first image or video read or write, so that programs
+# that only handle events, tracks and models start without them. Built beside the evtraj program.
+add_library(evtraj_opencv_io MODULE src/opencv_io_module.cc)
+target_compile_features(evtraj_opencv_io PRIVATE cxx_std_20)
+target_link_libraries(evtraj_opencv_io PRIVATE OpenCV::videoio OpenCV::imgcodecs OpenCV::core
+  evtraj_warnings)
+set_target_properties(evtraj_opencv_io PROPERTIES
+  OUTPUT_NAME evtraj_opencv_io
+  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+
+# evtraj::image_io — PNG encoding, image and video reading, MJPG writing through that module.
+# Links OpenCV's core only.
+add_library(evtraj_image_io src/image_io.cc)
+add_library(evtraj::image_io ALIAS evtraj_image_io)
+target_include_directories(evtraj_image_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(evtraj_image_io PUBLIC cxx_std_20)
+target_link_libraries(evtraj_image_io
+  PUBLIC OpenCV::core evtraj::core
+  PRIVATE ${CMAKE_DL_LIBS} evtraj_warnings)
+target_compile_definitions(evtraj_image_io PRIVATE
+  EVTRAJ_OPENCV_IO_MODULE_BUILD_PATH="$<TARGET_FILE:evtraj_opencv_io>")
+add_dependencies(evtraj_image_io evtraj_opencv_io)
+
 # evtraj::emulator — the emulation pipeline (trajectory -> frames -> events), the emulated
 # dataset directory, previews and video/frames input. Used by `evtraj emulate` and the bench.
 add_library(evtraj_emulator
@@ -57,7 +83,7 @@ target_include_directories(evtraj_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_compile_features(evtraj_emulator PUBLIC cxx_std_20)
 target_link_libraries(evtraj_emulator
   PUBLIC evtraj::pixel_model evtraj::render evtraj::scene evtraj::core
-  PRIVATE OpenCV::videoio OpenCV::imgcodecs OpenCV::imgproc OpenCV::core
+  PRIVATE evtraj::image_io OpenCV::imgproc OpenCV::core
           nlohmann_json::nlohmann_json Threads::Threads evtraj_warnings)
 
 # code hash (stage cache keys): the whole emulator (pixel model, renderers, pipeline)

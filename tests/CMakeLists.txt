@@ -107,3 +107,17 @@ set_tests_properties(slurm_ci_study PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 7
 evtraj_test(bench/bad_input LIBS evtraj::core)
 target_compile_definitions(bench_bad_input_test PRIVATE EVTRAJ_BINARY="$<TARGET_FILE:evtraj>")
 add_dependencies(bench_bad_input_test evtraj)
+
+# Three `evtraj bench` runs at once on one --cache (two on one --out): same figures, each stage
+# computed once.
+evtraj_test(bench/concurrent_bench LIBS evtraj::core nlohmann_json::nlohmann_json)
+target_compile_definitions(bench_concurrent_bench_test PRIVATE EVTRAJ_BINARY="$<TARGET_FILE:evtraj>")
+add_dependencies(bench_concurrent_bench_test evtraj)
+
+# Footage in (`emulate --frames/--video`) through the dlopen'ed OpenCV I/O module.
+evtraj_test(emulator/video_input LIBS evtraj::emulator evtraj::image_io OpenCV::core)
+
+# `evtraj --version`, `--help`, `info` load no renderer, image codec or video library.
+evtraj_test(bench/startup LIBS evtraj::core evtraj::image_io)
+target_compile_definitions(bench_startup_test PRIVATE EVTRAJ_BINARY="$<TARGET_FILE:evtraj>")
+add_dependencies(bench_startup_test evtraj)

@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
+#include "evtraj/emulator/image_io.h"
 
 namespace evtraj::emulator {
 namespace {
@@ -47,9 +46,7 @@ std::string PreviewPng(const EventPacket& events, const std::vector<PixelPoint>&
   if (points.size() >= 2) {
     cv::polylines(big, points, false, cv::Scalar(0, 160, 0), 1, cv::LINE_AA, kShift);
   }
-  std::vector<uint8_t> png;
-  EVTRAJ_CHECK(cv::imencode(".png", big, png), "preview: PNG encoding failed");
-  return std::string(png.begin(), png.end());
+  return EncodePng(big);
 }
 
 void WriteEventVideo(const std::filesystem::path& path, const EventPacket& events,
@@ -60,12 +57,9 @@ void WriteEventVideo(const std::filesystem::path& path, const EventPacket& event
   std::filesystem::path tmp = path;
   tmp.replace_extension(".tmp.avi");
   {
-    cv::VideoWriter writer(tmp.string(), cv::CAP_OPENCV_MJPEG,
-                           cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), playback_fps,
-                           cv::Size(events.width(), events.height()), true);
-    EVTRAJ_CHECK(writer.isOpened(), "event video: cannot open ", tmp, " for writing (MJPG/AVI)");
+    MjpgWriter writer(tmp, playback_fps, events.width(), events.height());
     for (int64_t t = t_begin_us; t < t_end_us; t += frame_us) {
-      writer.write(EventImage(events.Slice(t, t + frame_us), events.width(), events.height(), 2));
+      writer.Write(EventImage(events.Slice(t, t + frame_us), events.width(), events.height(), 2));
     }
   }
   std::error_code ec;

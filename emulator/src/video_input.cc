@@ -11,9 +11,7 @@
 #include <functional>
 #include <mutex>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -21,6 +19,7 @@
 
 #include "evtraj/core/util/error.h"
 #include "evtraj/core/util/progress.h"
+#include "evtraj/emulator/image_io.h"
 
 namespace evtraj::emulator {
 namespace fs = std::filesystem;
@@ -215,17 +214,17 @@ VideoEmulation EmulateVideo(const VideoEmulationOptions& options) {
   if (!options.video_path.empty()) {
     EVTRAJ_CHECK(fs::exists(options.video_path), "video emulation: ", options.video_path,
                  " does not exist");
-    cv::VideoCapture capture(options.video_path.string());
-    EVTRAJ_CHECK(capture.isOpened(), "video emulation: cannot open video ", options.video_path);
-    const double fps = options.fps > 0 ? options.fps : capture.get(cv::CAP_PROP_FPS);
+    VideoReader capture(options.video_path);
+    const double fps = options.fps > 0 ? options.fps : capture.fps();
     EVTRAJ_CHECK(std::isfinite(fps) && fps > 0, "video emulation: ", options.video_path,
                  " does not state its frame rate; give --fps");
-    const auto total = static_cast<int64_t>(capture.get(cv::CAP_PROP_FRAME_COUNT));
+    const double stated = capture.frame_count();
+    const auto total = std::isfinite(stated) && stated > 0 ? static_cast<int64_t>(stated) : 1;
     Progress progress("emulate video", std::max<int64_t>(total, 1), "frames", options.quiet);
     cv::Mat image;
     int64_t k = 0;
     FrameQueue queue([&](FrameQueue::Slot* slot) {
-      if (!capture.read(image)) return false;
+      if (!capture.Read(&image)) return false;
       ToLuminance(image, &slot->luminance);
       slot->t_us = static_cast<int64_t>(std::llround(static_cast<double>(k) * 1e6 / fps));
       slot->source = options.video_path.string() + " frame " + std::to_string(k);
@@ -253,8 +252,7 @@ VideoEmulation EmulateVideo(const VideoEmulationOptions& options) {
   size_t k = 0;
   FrameQueue queue([&](FrameQueue::Slot* slot) {
     if (k == images.size()) return false;
-    const cv::Mat image = cv::imread(images[k].string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
-    EVTRAJ_CHECK(!image.empty(), "video emulation: cannot read image ", images[k]);
+    const cv::Mat image = ReadImage(images[k]);
     ToLuminance(image, &slot->luminance);
     slot->t_us = times[k];
     slot->source = images[k].string();

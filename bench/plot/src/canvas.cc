@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "evtraj/core/util/error.h"
+#include "evtraj/emulator/image_io.h"
 
 namespace evtraj::plot::detail {
 
@@ -273,10 +272,7 @@ void DrawLegend(cv::Mat& img, const cv::Rect& area, const std::vector<LegendEntr
 }
 
 std::string EncodePng(const cv::Mat& img) {
-  std::vector<uint8_t> bytes;
-  EVTRAJ_CHECK(cv::imencode(".png", img, bytes, {cv::IMWRITE_PNG_COMPRESSION, 6}),
-               "plot: PNG encoding failed");
-  return std::string(bytes.begin(), bytes.end());
+  return emulator::EncodePng(img, 6);
 }
 
 }  // namespace evtraj::plot::detail
