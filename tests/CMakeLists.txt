@@ -115,7 +115,7 @@ target_compile_definitions(bench_concurrent_bench_test PRIVATE EVTRAJ_BINARY="$<
 add_dependencies(bench_concurrent_bench_test evtraj)
 
 # Footage in (`emulate --frames/--video`) through the dlopen'ed OpenCV I/O module.
-evtraj_test(emulator/video_input LIBS evtraj::emulator evtraj::image_io OpenCV::core)
+evtraj_test(emulator/video_input LIBS evtraj::emulator evtraj::image_io OpenCV::imgproc OpenCV::core)
 
 # `evtraj --version`, `--help`, `info` load no renderer, image codec or video library.
 evtraj_test(bench/startup LIBS evtraj::core evtraj::image_io)

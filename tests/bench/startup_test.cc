@@ -56,7 +56,8 @@ TEST(Startup, VersionHelpAndInfoLoadNoRendererCodecOrVideoLibrary) {
   EventPacket events(32, 32);
   for (int i = 0; i < 50; ++i) events.Push({10 * i, static_cast<uint16_t>(i % 32), 3, 1});
   WriteEvents(tmp / "a.raw", events, EventFormat::kEvt2);
-  for (const std::string args : {"--version", "--help", "info " + (tmp / "a.raw").string()}) {
+  for (const std::string& args :
+       std::vector<std::string>{"--version", "--help", "info " + (tmp / "a.raw").string()}) {
     const std::vector<std::string> libs = LoadedLibraries(args);
     ASSERT_GT(libs.size(), 3u) << args << ": no loader trace";
     for (const char* heavy : kHeavy) EXPECT_FALSE(AnyContains(libs, heavy)) << args << ": " << heavy;

@@ -1,7 +1,7 @@
 // The pixel model on footage (`evtraj emulate --frames/--video`), whose image and video I/O
 // goes through the dlopen'ed OpenCV module (image_io.h): frames written as PNG and read back
 // give exactly the events of the pixel model run on the same frames in memory; an MJPG video
-// of them gives every frame at its stated rate and nearly the same events.
+// of them gives every frame at its stated rate and the events of its decoded frames.
 #include "evtraj/emulator/video_input.h"
 
 #include <gtest/gtest.h>
@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "evtraj/core/util/atomic_file.h"
@@ -35,20 +36,26 @@ cv::Mat DiskFrame(int k) {
   return grey;
 }
 
-// The pixel model on the frames themselves, no file in between: the independent truth.
-EventPacket EventsInMemory(const PixelModelOptions& options) {
+// The pixel model on grey frames in memory, no file in between: the independent truth.
+EventPacket EventsOf(const std::vector<cv::Mat>& frames, const PixelModelOptions& options) {
   PixelModel model(kWidth, kHeight, options);
   EventPacket events(kWidth, kHeight);
-  for (int k = 0; k < kFrames; ++k) {
+  for (size_t k = 0; k < frames.size(); ++k) {
     cv::Mat luminance;
-    DiskFrame(k).convertTo(luminance, CV_32F);
+    frames[k].convertTo(luminance, CV_32F);
     const std::span<const float> pixels(luminance.ptr<float>(), luminance.total());
     if (k == 0)
       model.Reset(pixels, 0);
     else
-      model.Step(pixels, k * kFrameUs, &events);
+      model.Step(pixels, static_cast<int64_t>(k) * kFrameUs, &events);
   }
   return events;
+}
+
+std::vector<cv::Mat> DiskFrames() {
+  std::vector<cv::Mat> frames;
+  for (int k = 0; k < kFrames; ++k) frames.push_back(DiskFrame(k));
+  return frames;
 }
 
 fs::path Scratch(const std::string& name) {
@@ -80,7 +87,7 @@ TEST(VideoInput, PngFramesGiveTheEventsOfTheSameFramesInMemory) {
   options.pixel.seed = 5;  // default noise: the same seed must give the same noise events
   options.quiet = true;
   const VideoEmulation got = EmulateVideo(options);
-  const EventPacket want = EventsInMemory(options.pixel);
+  const EventPacket want = EventsOf(DiskFrames(), options.pixel);
   EXPECT_EQ(got.frames, kFrames);
   EXPECT_EQ(got.t_end_us, (kFrames - 1) * kFrameUs);
   ASSERT_GT(want.size(), 500u);
@@ -107,10 +114,20 @@ TEST(VideoInput, MjpgVideoGivesEveryFrameAtItsRate) {
   const VideoEmulation got = EmulateVideo(options);
   EXPECT_EQ(got.frames, kFrames);
   EXPECT_EQ(got.t_end_us, (kFrames - 1) * kFrameUs);  // the rate the file states
-  // JPEG is lossy: the same edges cross the thresholds, give or take a few pixels
-  const double want = static_cast<double>(EventsInMemory(options.pixel).size());
-  ASSERT_GT(want, 500);
-  EXPECT_NEAR(static_cast<double>(got.events.size()) / want, 1.0, 0.2);
+  // JPEG is lossy: the truth is the pixel model on the frames as decoded, in grey
+  std::vector<cv::Mat> decoded;
+  VideoReader reader(video);
+  EXPECT_NEAR(reader.fps(), 1e6 / kFrameUs, 1e-6);
+  for (cv::Mat bgr; reader.Read(&bgr);) {
+    cv::Mat grey;
+    cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+    decoded.push_back(grey);
+  }
+  ASSERT_EQ(decoded.size(), static_cast<size_t>(kFrames));
+  const EventPacket want = EventsOf(decoded, options.pixel);
+  ASSERT_GT(want.size(), 500u);
+  ASSERT_EQ(got.events.size(), want.size());
+  EXPECT_TRUE(std::equal(want.begin(), want.end(), got.events.begin()));
   fs::remove_all(dir);
 }
 
