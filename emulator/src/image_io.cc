@@ -111,8 +111,8 @@ MjpgWriter::~MjpgWriter() { Close(); }
 void MjpgWriter::Write(const cv::Mat& frame) {
   EVTRAJ_CHECK(writer_ != nullptr, path_, ": write after Close()");
   std::string error;
-  EVTRAJ_CHECK(Module().write_frame(writer_, &frame, &error), path_, ": cannot write a frame: ",
-               error);
+  EVTRAJ_CHECK(Module().write_frame(writer_, &frame, &error), path_,
+               ": cannot write a frame: ", error);
 }
 
 void MjpgWriter::Close() {

@@ -93,9 +93,15 @@ bool WriteFrame(void* writer, const cv::Mat* frame, std::string* error) {
 
 void CloseWriter(void* writer) { delete static_cast<cv::VideoWriter*>(writer); }
 
-constexpr opencv_io_module::Api kApi = {
-    opencv_io_module::kAbiVersion, &EncodePng, &ReadImage,  &OpenVideo,   &ReadFrame,
-    &CloseVideo,                   &OpenMjpgWriter, &WriteFrame, &CloseWriter};
+constexpr opencv_io_module::Api kApi = {opencv_io_module::kAbiVersion,
+                                        &EncodePng,
+                                        &ReadImage,
+                                        &OpenVideo,
+                                        &ReadFrame,
+                                        &CloseVideo,
+                                        &OpenMjpgWriter,
+                                        &WriteFrame,
+                                        &CloseWriter};
 
 }  // namespace
 }  // namespace evtraj::emulator

@@ -79,12 +79,9 @@ TEST(ConcurrentBench, ThreeRunsOnOneCacheAgreeAndComputeEachStageOnce) {
       fs::temp_directory_path() / ("evtraj_concurrent_bench_" + std::to_string(getpid()));
   fs::remove_all(tmp);
   fs::create_directories(tmp);
-  {
-    std::ofstream(tmp / "concurrent.json") << SmallConfig();
-  }
-  const std::string common =
-      "bench --config '" + (tmp / "concurrent.json").string() + "' --cache '" +
-      (tmp / "cache").string() + "' --out ";
+  { std::ofstream(tmp / "concurrent.json") << SmallConfig(); }
+  const std::string common = "bench --config '" + (tmp / "concurrent.json").string() +
+                             "' --cache '" + (tmp / "cache").string() + "' --out ";
   const std::vector<std::string> outs = {"shared", "shared", "own"};
   std::vector<int> codes(outs.size(), -1);
   std::vector<std::thread> runs;

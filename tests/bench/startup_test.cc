@@ -46,9 +46,9 @@ bool AnyContains(const std::vector<std::string>& libs, const std::string& name) 
   return false;
 }
 
-const char* const kHeavy[] = {"libOSMesa",        "libLLVM",       "libopencv_imgcodecs",
-                              "libopencv_videoio", "libavcodec",    "libgdal",
-                              "libevtraj_osmesa", "libevtraj_opencv_io"};
+const char* const kHeavy[] = {
+    "libOSMesa",  "libLLVM", "libopencv_imgcodecs", "libopencv_videoio",
+    "libavcodec", "libgdal", "libevtraj_osmesa",    "libevtraj_opencv_io"};
 
 TEST(Startup, VersionHelpAndInfoLoadNoRendererCodecOrVideoLibrary) {
   const fs::path tmp = fs::temp_directory_path() / ("evtraj_startup_" + std::to_string(getpid()));
@@ -60,7 +60,8 @@ TEST(Startup, VersionHelpAndInfoLoadNoRendererCodecOrVideoLibrary) {
        std::vector<std::string>{"--version", "--help", "info " + (tmp / "a.raw").string()}) {
     const std::vector<std::string> libs = LoadedLibraries(args);
     ASSERT_GT(libs.size(), 3u) << args << ": no loader trace";
-    for (const char* heavy : kHeavy) EXPECT_FALSE(AnyContains(libs, heavy)) << args << ": " << heavy;
+    for (const char* heavy : kHeavy)
+      EXPECT_FALSE(AnyContains(libs, heavy)) << args << ": " << heavy;
   }
 
   // the control: reading image frames does load the codecs, through the module

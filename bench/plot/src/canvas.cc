@@ -271,8 +271,6 @@ void DrawLegend(cv::Mat& img, const cv::Rect& area, const std::vector<LegendEntr
   }
 }
 
-std::string EncodePng(const cv::Mat& img) {
-  return emulator::EncodePng(img, 6);
-}
+std::string EncodePng(const cv::Mat& img) { return emulator::EncodePng(img, 6); }
 
 }  // namespace evtraj::plot::detail
