@@ -16,6 +16,7 @@ target_link_libraries(evtraj_scene
 # evtraj::sim — the Bullet world and the dataset generator. Bullet stays private to this target.
 add_library(evtraj_sim
   src/dataset.cc
+  src/manifest_reader.cc
   src/simulator.cc
 )
 add_library(evtraj::sim ALIAS evtraj_sim)
@@ -49,6 +50,7 @@ evtraj_code_hash(scene ${CMAKE_CURRENT_SOURCE_DIR}/include/evtraj/scene ${CMAKE_
                  ${CMAKE_CURRENT_SOURCE_DIR}/src/ground_truth.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/json_fields.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/json_fields.h
                  ${CMAKE_CURRENT_SOURCE_DIR}/src/scene_loader.cc)
 evtraj_code_hash(sim ${CMAKE_CURRENT_SOURCE_DIR}/include/evtraj/sim ${CMAKE_CURRENT_SOURCE_DIR}/src/dataset.cc
+                 ${CMAKE_CURRENT_SOURCE_DIR}/src/manifest_reader.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/manifest_reader.h
                  ${CMAKE_CURRENT_SOURCE_DIR}/src/simulator.cc)
 
 # evtraj::calib — real-to-sim calibration (`evtraj calibrate`): the analytic bounce model and its

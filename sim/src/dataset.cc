@@ -2,14 +2,18 @@
 // the manifest.
 #include "evtraj/sim/dataset.h"
 
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <exception>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
@@ -18,6 +22,7 @@
 #include "evtraj/scene/scene.h"
 #include "evtraj/sim/simulator.h"
 #include "json_fields.h"
+#include "manifest_reader.h"
 
 namespace evtraj::sim {
 
@@ -165,27 +170,54 @@ class ManifestStream {
   int64_t rejections_ = 0;
 };
 
-// Reads an existing manifest, refusing one from another scene or seed; returns its entries.
-std::map<int64_t, TrajectoryInfo> ReadManifest(const fs::path& path, const ManifestHeader& h) {
-  const std::string source = path.string();
-  const nlohmann::json root = scene::detail::ParseJsonText(ReadFile(path), source);
-  EVTRAJ_CHECK(root.is_object() && root.value("format", "") == kManifestFormat, source,
-               ": not an evtraj simulate manifest (expected \"format\": \"", kManifestFormat,
-               "\")");
-  Fields f(root, "", source);
-  const std::string hash = f.String("scene_hash", "scene content hash");
-  const uint64_t seed = f.Unsigned("global_seed", "global seed");
-  EVTRAJ_CHECK(hash == h.scene_hash && seed == h.seed, path.parent_path().string(),
-               ": this directory holds a dataset of scene hash ", hash, " with seed ", seed,
-               ", but this run has scene '", h.scene_name, "' hash ", h.scene_hash, " with seed ",
-               h.seed, "; use another --out directory or delete this one");
-  std::map<int64_t, TrajectoryInfo> entries;
-  for (Fields& e : f.Objects("trajectories", 0)) {
-    TrajectoryInfo info = InfoFromJson(std::move(e));
-    entries[info.index] = std::move(info);
+// The entries of an existing manifest, one at a time in index order (ManifestReader), after
+// refusing one from another scene or seed. Memory holds one entry, whatever the count.
+class OldEntries {
+ public:
+  OldEntries(const fs::path& path, const ManifestHeader& h)
+      : source_(path.string()),
+        reader_(path, path.parent_path() / (".manifest.entries." + std::to_string(::getpid()))) {
+    const nlohmann::json& root = reader_.header();
+    EVTRAJ_CHECK(root.is_object() && root.value("format", "") == kManifestFormat, source_,
+                 ": not an evtraj simulate manifest (expected \"format\": \"", kManifestFormat,
+                 "\")");
+    Fields f(root, "", source_);
+    const std::string hash = f.String("scene_hash", "scene content hash");
+    const uint64_t seed = f.Unsigned("global_seed", "global seed");
+    EVTRAJ_CHECK(hash == h.scene_hash && seed == h.seed, path.parent_path().string(),
+                 ": this directory holds a dataset of scene hash ", hash, " with seed ", seed,
+                 ", but this run has scene '", h.scene_name, "' hash ", h.scene_hash,
+                 " with seed ", h.seed, "; use another --out directory or delete this one");
+    Advance();
   }
-  return entries;
-}
+
+  // The entry of lowest index not yet taken, or nullptr after the last.
+  const TrajectoryInfo* Peek() const { return has_ ? &next_ : nullptr; }
+  TrajectoryInfo Take() {
+    TrajectoryInfo t = std::move(next_);
+    Advance();
+    return t;
+  }
+
+ private:
+  void Advance() {
+    nlohmann::json entry;
+    std::string path;
+    has_ = reader_.Next(&entry, &path);
+    if (!has_) return;
+    const int64_t previous = last_index_;
+    next_ = InfoFromJson(Fields(entry, path, source_));
+    EVTRAJ_CHECK(next_.index > previous, source_, ": ", path, "/index is ", next_.index,
+                 ", expected entries in increasing index order (after ", previous, ")");
+    last_index_ = next_.index;
+  }
+
+  std::string source_;
+  detail::ManifestReader reader_;
+  TrajectoryInfo next_;
+  bool has_ = false;
+  int64_t last_index_ = -1;
+};
 }  // namespace
 
 void DatasetOptions::Validate() const {
@@ -250,9 +282,9 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
       scene.content_hash,  scene.name,          options.seed,          options.count,
       options.shard_index, options.shard_count, scene.physics.step_us, scene.physics.substeps};
   const fs::path manifest_path = dir / "manifest.json";
-  std::map<int64_t, TrajectoryInfo> entries;
+  std::optional<OldEntries> old;
   if (fs::exists(manifest_path)) {
-    entries = ReadManifest(manifest_path, header);
+    old.emplace(manifest_path, header);
   } else {
     // The manifest is written before any trajectory: trajectories without one are foreign.
     for (const auto& e : fs::directory_iterator(dir)) {
@@ -264,7 +296,7 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
     }
   }
   if (!fs::exists(dir / "scene.json")) WriteFileAtomic(dir / "scene.json", scene_text);
-  if (!fs::exists(manifest_path)) WriteManifest(manifest_path, header, entries);
+  if (!fs::exists(manifest_path)) WriteManifest(manifest_path, header, {});
 
   // This shard's trajectories go by in blocks: memory holds one block's figures, whatever the
   // count, and the new manifest streams out block by block (renamed into place at the end).
@@ -272,14 +304,16 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
       (options.count - options.shard_index + options.shard_count - 1) / options.shard_count;
   const auto index_of = [&](int64_t j) { return options.shard_index + j * options.shard_count; };
   ManifestStream manifest(manifest_path, header);
-  auto old = entries.begin();
-  // old entries this run does not redo (another shard's, beyond the count) keep their place
+  const auto ours = [&](int64_t i) {
+    return i < options.count && i % options.shard_count == options.shard_index;
+  };
+  // old entries this run does not redo (another shard's, beyond the count) keep their place,
+  // merged by index; `known` holds the block's own old entries, `foreign` the others read ahead
+  std::map<int64_t, TrajectoryInfo> known;
+  std::deque<TrajectoryInfo> foreign;
   const auto keep_old_before = [&](int64_t index) {
-    for (; old != entries.end() && old->first < index; ++old) {
-      const int64_t i = old->first;
-      if (i >= options.count || i % options.shard_count != options.shard_index)
-        manifest.Add(old->second);
-    }
+    for (; !foreign.empty() && foreign.front().index < index; foreign.pop_front())
+      manifest.Add(foreign.front());
   };
 
   Progress progress("simulate", total, "traj", options.quiet);
@@ -292,15 +326,24 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
     const size_t n = static_cast<size_t>(std::min(kBlockTrajectories, total - block));
     results.assign(n, TrajectoryInfo());
     written.assign(n, 0);
+    known.clear();
+    const int64_t last = index_of(block + static_cast<int64_t>(n) - 1);
+    while (old && old->Peek() != nullptr && old->Peek()->index <= last) {
+      TrajectoryInfo t = old->Take();
+      if (ours(t.index))
+        known[t.index] = std::move(t);
+      else
+        foreign.push_back(std::move(t));
+    }
     // the error of the lowest index is rethrown, so the message does not depend on threads
     ParallelFor(static_cast<int64_t>(n), options.threads, [&](int64_t jj) {
       const size_t j = static_cast<size_t>(jj);
       const int64_t i = index_of(block + static_cast<int64_t>(jj));
       const fs::path path = dir / TrajectoryFileName(i);
       const int64_t lines = CountLines(path);
-      const auto known = entries.find(i);
-      if (known != entries.end() && lines == known->second.rows + 1) {
-        results[j] = known->second;
+      const auto entry = known.find(i);
+      if (entry != known.end() && lines == entry->second.rows + 1) {
+        results[j] = entry->second;
       } else {
         // A whole file without figures is re-simulated in memory (not rewritten); one cut
         // short (also at a line boundary) is rewritten.
@@ -323,7 +366,6 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
       const TrajectoryInfo& info = results[j];
       keep_old_before(info.index);
       manifest.Add(info);
-      if (old != entries.end() && old->first == info.index) ++old;
       summary.written += written[j];
       summary.rejections += info.redraws;
       duration_us += static_cast<double>(info.duration_in_view_us);
@@ -336,6 +378,7 @@ DatasetSummary SimulateDataset(const DatasetOptions& options) {
   }
   progress.Finish();
   keep_old_before(INT64_MAX);
+  while (old && old->Peek() != nullptr) manifest.Add(old->Take());
   manifest.Commit();
 
   summary.skipped = summary.trajectories - summary.written;

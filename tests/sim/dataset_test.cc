@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "../shared_data.h"
@@ -41,6 +42,15 @@ void ExpectSameFile(const fs::path& a, const fs::path& b) {
   ASSERT_TRUE(fs::exists(a)) << a;
   ASSERT_TRUE(fs::exists(b)) << b;
   EXPECT_TRUE(ReadFile(a) == ReadFile(b)) << a << " differs from " << b;
+}
+
+std::string ErrorOf(const DatasetOptions& o) {
+  try {
+    SimulateDataset(o);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 // One unsharded single-thread run, the reference of the other tests.
@@ -109,6 +119,35 @@ TEST_F(DatasetTest, ShardsTogetherEqualTheUnshardedRun) {
   }
   for (int64_t i = 0; i < kCount; ++i)
     ExpectSameFile(*reference_ / TrajectoryFileName(i), dir / TrajectoryFileName(i));
+  // each shard's run kept the other shards' entries (read back one at a time), in index order
+  const auto sharded = nlohmann::json::parse(ReadFile(dir / "manifest.json"));
+  const auto whole = nlohmann::json::parse(ReadFile(*reference_ / "manifest.json"));
+  EXPECT_EQ(sharded["trajectories"], whole["trajectories"]);
+  EXPECT_EQ(sharded["total_rejections"], whole["total_rejections"]);
+  EXPECT_FALSE(fs::exists(dir / (".manifest.entries." + std::to_string(::getpid()))));
+}
+
+TEST_F(DatasetTest, ResumeRefusesAManifestWithDuplicateKeysOrEntriesOutOfOrder) {
+  const fs::path dir = FreshDir("bad_manifest");
+  fs::copy(*reference_, dir);
+  const std::string text = ReadFile(*reference_ / "manifest.json");
+  const std::string first = "\"index\": 0,";
+  ASSERT_NE(text.find(first), std::string::npos);
+  std::string duplicate = text;
+  duplicate.replace(duplicate.find(first), first.size(), first + " \"index\": 0,");
+  WriteFileAtomic(dir / "manifest.json", duplicate);
+  std::string msg = ErrorOf(Options(dir));
+  EXPECT_NE(msg.find("manifest.json: duplicate key \"index\""), std::string::npos) << msg;
+  std::string swapped = text;
+  swapped.replace(swapped.find("\"index\": 1,"), 11, "\"index\": 9,");
+  WriteFileAtomic(dir / "manifest.json", swapped);
+  msg = ErrorOf(Options(dir));
+  EXPECT_NE(msg.find("/trajectories/2/index is 2, expected entries in increasing index order"),
+            std::string::npos)
+      << msg;
+  WriteFileAtomic(dir / "manifest.json", text.substr(0, text.size() / 2));
+  msg = ErrorOf(Options(dir));
+  EXPECT_NE(msg.find("manifest.json: malformed JSON at byte"), std::string::npos) << msg;
 }
 
 TEST_F(DatasetTest, ResumeCompletesAHalfWrittenDirToTheSameBytes) {
@@ -164,15 +203,6 @@ TEST_F(DatasetTest, ResumeWithoutRecordedFiguresStillGivesTheSameManifest) {
   const DatasetSummary s = SimulateDataset(Options(dir));
   EXPECT_EQ(s.written, 0);
   ExpectSameFile(*reference_ / "manifest.json", dir / "manifest.json");
-}
-
-std::string ErrorOf(const DatasetOptions& o) {
-  try {
-    SimulateDataset(o);
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST_F(DatasetTest, RefusesADirOfAnotherSeedOrScene) {
