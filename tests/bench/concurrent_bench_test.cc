@@ -140,8 +140,16 @@ TEST(ConcurrentBench, ThreeRunsOnOneCacheAgreeAndComputeEachStageOnce) {
   // both writers of the shared folder left whole files: the report, the plots, no temporaries
   for (const char* name : {"results.json", "report.md"})
     EXPECT_GT(fs::file_size(tmp / "shared" / name), 100u) << name;
-  for (const auto& e : fs::recursive_directory_iterator(tmp / "shared"))
+  int plots = 0;
+  for (const auto& e : fs::recursive_directory_iterator(tmp / "shared")) {
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+    if (e.path().extension() == ".png") {
+      ++plots;
+      EXPECT_EQ(ReadFile(e.path()).substr(0, 8), "\x89PNG\r\n\x1a\n") << e.path();
+      EXPECT_EQ(ReadFile(e.path()), ReadFile(tmp / "own" / e.path().filename())) << e.path();
+    }
+  }
+  EXPECT_GE(plots, 3);
   fs::remove_all(tmp);
 }
 
