@@ -186,8 +186,8 @@ class OldEntries {
     const uint64_t seed = f.Unsigned("global_seed", "global seed");
     EVTRAJ_CHECK(hash == h.scene_hash && seed == h.seed, path.parent_path().string(),
                  ": this directory holds a dataset of scene hash ", hash, " with seed ", seed,
-                 ", but this run has scene '", h.scene_name, "' hash ", h.scene_hash,
-                 " with seed ", h.seed, "; use another --out directory or delete this one");
+                 ", but this run has scene '", h.scene_name, "' hash ", h.scene_hash, " with seed ",
+                 h.seed, "; use another --out directory or delete this one");
     Advance();
   }
 
