@@ -24,7 +24,9 @@ evtraj_core_group(util
     src/util/atomic_file.cc
     src/util/hash.cc
     src/util/json.cc
+    src/util/json_fields.cc
     src/util/ks_test.cc
+    src/util/npz.cc
     src/util/parallel_for.cc
     src/util/progress.cc
     src/util/quantile.cc
@@ -50,6 +52,7 @@ evtraj_core_group(track
   DEPS evtraj::core_events
   SOURCES
     src/track/com_tracker.cc
+    src/track/fidelity_table.cc
     src/track/rates.cc
     src/track/recorded.cc
     src/track/sampler.cc

@@ -50,6 +50,7 @@ evtraj_test(core/tracker_recorded LIBS evtraj::core)
 evtraj_test(core/sampler LIBS evtraj::core)
 evtraj_test(core/windows LIBS evtraj::core)
 evtraj_test(core/track_shape LIBS evtraj::core)
+evtraj_test(core/track_fidelity LIBS evtraj::core)
 evtraj_test(core/recorded LIBS evtraj::core)
 evtraj_test(core/rates LIBS evtraj::core)
 
@@ -67,6 +68,7 @@ evtraj_test(sim/ground_truth LIBS evtraj::scene)
 evtraj_test(sim/simulator LIBS evtraj::sim)
 evtraj_test(sim/dataset LIBS evtraj::sim)
 evtraj_test(sim/calibrate LIBS evtraj::calib evtraj::sim)
+evtraj_test(sim/fitted_throws LIBS evtraj::calib evtraj::sim)
 
 # emulator
 evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)
@@ -121,3 +123,11 @@ evtraj_test(emulator/video_input LIBS evtraj::emulator evtraj::image_io OpenCV::
 evtraj_test(bench/startup LIBS evtraj::core evtraj::image_io)
 target_compile_definitions(bench_startup_test PRIVATE EVTRAJ_BINARY="$<TARGET_FILE:evtraj>")
 add_dependencies(bench_startup_test evtraj)
+
+# The open benchmark: .npz files (NumPy checks skipped without python3-numpy), and export ->
+# predict -> score through the evtraj program and the example predictors.
+evtraj_test(core/npz LIBS evtraj::core)
+evtraj_test(bench/open_bench LIBS evtraj::core)
+target_compile_definitions(bench_open_bench_test PRIVATE EVTRAJ_BINARY="$<TARGET_FILE:evtraj>"
+  EVTRAJ_EXAMPLE_BINARY="$<TARGET_FILE:evtraj_example_const_accel>")
+add_dependencies(bench_open_bench_test evtraj evtraj_example_const_accel)

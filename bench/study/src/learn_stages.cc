@@ -13,6 +13,7 @@
 #include "evtraj/core/learn/trainer.h"
 #include "evtraj/core/util/error.h"
 #include "evtraj/study/options_json.h"
+#include "evtraj/study/score.h"
 #include "stage_util.h"
 #include "stages.h"
 
@@ -47,24 +48,6 @@ json BootstrapJson(const BenchConfig& c) {
           {"level", b.level},
           {"seed", b.seed},
           {"method", b.method == IntervalMethod::kBca ? "bca" : "percentile"}};
-}
-
-json SumsJson(const ClusterSums& s) {
-  return {{"ids", s.ids}, {"squared", s.squared}, {"points", s.points}};
-}
-
-// A predictor's figures on `set` from its predictions: the errors as before, their intervals
-// over throws and the split by window type ("stats"), and per-throw squared-error sums of the
-// spatial and temporal errors ("per_throw") for paired comparisons.
-json ScoreJson(const BenchConfig& c, const WindowSet& set, const std::vector<double>& predictions) {
-  const WindowErrors e = ComputeWindowErrors(set, predictions);
-  const std::vector<int32_t> throws = ThrowOfWindows(set);
-  json out = ErrorsToJson(AggregateErrors(e));
-  out["stats"] =
-      ErrorStatsToJson(SummarizeErrors(e, throws, ClassifyWindows(set), StudyBootstrap(c)));
-  out["per_throw"] = {{"spatial", SumsJson(ClusterErrors(e, ErrorMetric::kSpatialPx, throws))},
-                      {"temporal", SumsJson(ClusterErrors(e, ErrorMetric::kTemporalMs, throws))}};
-  return out;
 }
 
 // The LSTM's score on `set` (original units); {} for an empty set.
@@ -130,6 +113,17 @@ Seq2SeqModel NewModel(const TrainingConfig& c, const RunSpec& run) {
 }
 
 // Everything a training's result depends on.
+// The fine-tuning of a pretrained model on the recorded throws (checkpoint and resume are set by
+// the stage).
+TrainOptions FineTuneOptions(const StageContext& context, uint64_t seed, double learning_rate) {
+  const RecordedConfig& r = context.config->recorded;
+  TrainOptions t = ToTrainOptions(context, nullptr, seed);
+  t.adam.learning_rate = learning_rate;
+  if (r.finetune_epochs > 0) t.epochs = r.finetune_epochs;
+  t.fine_tune = true;
+  return t;
+}
+
 json TrainingOptionsJson(const StageContext& context, const RunSpec& run, uint64_t seed) {
   return {{"train", ToTrainOptions(context, nullptr, seed)},
           {"model", ModelShape(context.config->training, run)},
@@ -232,6 +226,10 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
   options["training"] = TrainingOptionsJson(context, run, seed);
   options["baselines"] = BaselineOptionsJson(c);
   options["fold"] = fold;
+  std::vector<TrainOptions> tune_candidates;
+  for (double rate : c.recorded.finetune_learning_rates)
+    tune_candidates.push_back(FineTuneOptions(context, seed, rate));
+  options["finetune"] = tune_candidates;
   StageKey key =
       KeyOf("recorded", {{"synthetic_run", synthetic_run.key.hash}, {"recorded", recorded_hash}},
             std::move(options), kLearnCode);
@@ -260,14 +258,35 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
     const TrainSummary mixed_trained =
         TrainAndSave(mixed_options, mixed_train, mixed_validation, dir / "model_mixed", &mixed);
 
-    // Pretrain -> fine-tune: the synthetic model's weights trained further on the recorded
-    // training throws (same epochs and learning rate).
+    // Pretrain -> fine-tune: the synthetic model's weights (and normalisation) trained further
+    // on the recorded training throws, once per candidate learning rate; the rate and epoch kept
+    // (possibly the pretrained weights themselves) are the best on the validation throws.
     const Seq2SeqModel synthetic = LoadModel(synthetic_run.dir / "model");
-    TrainOptions tune_options = train_options;
-    tune_options.checkpoint_dir += "-finetune";
-    Seq2SeqModel tuned = synthetic;
-    const TrainSummary tuned_trained = TrainAndSave(tune_options, dataset.train, dataset.validation,
-                                                    dir / "model_finetuned", &tuned);
+    Seq2SeqModel tuned;
+    TrainSummary tuned_trained;
+    json tune_record = json::array();
+    for (size_t k = 0; k < tune_candidates.size(); ++k) {
+      TrainOptions tune_options = tune_candidates[k];
+      tune_options.checkpoint_dir = train_options.checkpoint_dir;
+      tune_options.checkpoint_dir += "-finetune" + std::to_string(k);
+      tune_options.resume = train_options.resume;
+      Seq2SeqModel candidate = synthetic;
+      // checkpoints are kept until every candidate is done: an interrupted stage resumes each
+      const TrainSummary s = Train(dataset.train, dataset.validation, tune_options, &candidate);
+      tune_record.push_back({{"learning_rate", tune_options.adam.learning_rate},
+                             {"best_epoch", s.best_epoch},
+                             {"best_val_loss", s.best_val_loss}});
+      if (k == 0 || s.best_val_loss < tuned_trained.best_val_loss) {
+        tuned = std::move(candidate);
+        tuned_trained = s;
+      }
+    }
+    SaveModel(tuned, dir / "model_finetuned");
+    for (size_t k = 0; k < tune_candidates.size(); ++k) {
+      fs::path done = train_options.checkpoint_dir;
+      done += "-finetune" + std::to_string(k);
+      fs::remove_all(done);
+    }
 
     json fitted;
     const BallisticOptions ballistic =
@@ -282,6 +301,8 @@ StageOutput RecordedStage(const StageContext& context, const StageOutput& synthe
                     {"training", TrainingToJson(trained)},
                     {"training_mixed", TrainingToJson(mixed_trained)},
                     {"training_finetuned", TrainingToJson(tuned_trained)},
+                    {"finetune_candidates", tune_record},
+                    {"finetune_learning_rate", tuned.training.learning_rate},
                     {"mixed_train_windows",
                      {{"synthetic", w.synthetic.train.size()}, {"recorded", dataset.train.size()}}},
                     {"baselines_fitted", fitted}};

@@ -31,6 +31,12 @@ struct CalibrationOptions {
   // Points closer than this to the image border are not fitted, px: the tracker's centroid of a
   // ball partly out of view is biased inwards (the recorded throws enter with a hook). Default 12.
   double edge_margin_px = 12.0;
+  // The first points of a track, this long (ms) from its first point away from the border, are
+  // not fitted either: the centre-of-mass tracker's acquisition, whose first means lag the ball
+  // entering the view by many px (the "entry hook": 45% of the squared residual in its first
+  // 50 ms with 0). The synthetic pipeline runs the same tracker, so it makes its own hook.
+  // Default 0 (fit from the first point); scenes/icub_table_calibrated.json used 30.
+  double entry_skip_ms = 0.0;
   // Prior standard deviations of the camera around the scene's: eye height (m), pitch and roll
   // (degrees), focal length (fraction of the scene's). Defaults 0.1 m, 5 deg, 0.1.
   double eye_prior_sigma_m = 0.1;
@@ -58,6 +64,10 @@ struct CalibrationOptions {
   double min_time_after_bounce_s = 0.06;
   // Throws with a final RMSE above this (px) are left out of the fitted distributions. Default 3.
   double max_rmse_for_distributions_px = 3.0;
+  // Write the fitted throws themselves (`fitted_throws`: the joint distribution, drawn by a
+  // smoothed bootstrap) into the calibrated scene. false: only the independent ranges and bounce
+  // distributions (the behaviour before). Default true.
+  bool write_fitted_throws = true;
   // No progress lines on stderr.
   bool quiet = false;
 
@@ -101,6 +111,15 @@ struct CalibrationResult {
   // Over fitted throws: per-throw RMSE median and p90, px.
   double median_rmse_px = 0;
   double p90_rmse_px = 0;
+  // Where the residual is, pooled over the fitted throws' points: within 20 ms of a model bounce,
+  // in the first 50 ms of a track (the entry hook), and the rest (free flight). Per part: RMSE
+  // (px), mean signed v residual (track - model, px; < 0: the track is above the model), points,
+  // and its share of the total squared residual.
+  struct ResidualPart {
+    double rmse_px = 0, mean_dv_px = 0, share = 0;
+    int64_t points = 0;
+  };
+  ResidualPart near_bounce, entry, flight;
   int fitted_throws = 0;
 };
 
@@ -133,17 +152,31 @@ struct FittedDistributions {
   int min_bounces = 0, max_bounces = 0;
   SampleStats gravity_pxps2;
   int throws = 0;
+  // Each throw's state at x = start_x_m and its measured bounces' coefficients (bounce 0 first),
+  // in the order of the fits: the joint distribution the scene's `fitted_throws` resamples.
+  struct State {
+    Eigen::Vector3d position_m, velocity_mps;
+    std::vector<double> restitution, tangential_loss;
+  };
+  std::vector<State> states;
 };
+
+// Silverman's rule of thumb for a Gaussian kernel in `dims` dimensions over `n` points, in units
+// of the sample's spread: (4 / (dims + 2))^(1 / (dims + 4)) n^(-1 / (dims + 4)).
+double SilvermanKernelScale(int dims, int n);
 FittedDistributions SummarizeFits(const scene::SceneModel& scene, const CalibrationResult& result,
                                   const CalibrationOptions& options = {});
 
 // The calibrated scene: `scene_json` (the input scene file's text, `source` for errors) with the
 // fitted camera (eye, target, roll_deg, fx_px, fy_px), throw ranges (mean ± sqrt(3) std of the
 // fitted start states, a uniform of the same spread), bounce counts, bounce_restitution and
-// bounce_tangential_loss, and `name`. Returns the JSON text.
+// bounce_tangential_loss, `name`, and (with write_fitted_throws) `fitted_throws`: every state
+// of `distributions.states`, kernel_scale by Silverman's rule for the 6 state dimensions.
+// Returns the JSON text.
 std::string CalibratedSceneJson(const std::string& scene_json, const std::string& source,
                                 const CalibrationResult& result,
-                                const FittedDistributions& distributions, const std::string& name);
+                                const FittedDistributions& distributions, const std::string& name,
+                                bool write_fitted_throws = true);
 
 // The report: options, camera before/after, per-throw fits, RMSE summary, distributions.
 nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
