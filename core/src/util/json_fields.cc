@@ -182,7 +182,8 @@ std::vector<double> JsonFields::Numbers(const std::string& key, size_t count, In
 std::vector<double> JsonFields::NumberArray(const std::string& key, size_t max_count,
                                             Interval range, const std::string& what) {
   const std::string element = range.ToString() + " (" + what + ")";
-  const std::string expected = Concat("an array of at most ", max_count, " numbers, each ", element);
+  const std::string expected =
+      Concat("an array of at most ", max_count, " numbers, each ", element);
   const json& v = Require(key, json::value_t::array, expected);
   if (v.size() > max_count) Bad(PathOf(key), v, expected);
   std::vector<double> out;
