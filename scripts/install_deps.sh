@@ -15,6 +15,7 @@ packages=(
   libbenchmark-dev         # micro-benchmarks
   libceres-dev             # sim: real-to-sim calibration (nonlinear least squares)
   slurmctld slurmd slurm-client munge  # tests/slurm: the single-node Slurm cluster of the slurm test
+  python3-numpy            # tests: .npy/.npz files open in numpy; the Python example predictor
 )
 if [ "$(id -u)" -ne 0 ]; then
   echo "install_deps.sh: must run as root (apt-get); try: sudo $0" >&2
