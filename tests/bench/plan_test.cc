@@ -104,6 +104,23 @@ TEST(Plan, HasTheDataCollectTrainAggregateChain) {
   EXPECT_THROW(plan.Job("nope"), Error);
 }
 
+TEST(Plan, FigureFourOnlyRunsTrainWithSweepSeeds) {
+  json j = json::parse(TinyConfig(8, false));
+  j["training"]["seeds"] = {1, 2, 3};
+  j["windows"]["sweep_seeds"] = 1;
+  const BenchConfig config = ParseBenchConfig(j.dump(), "tiny.json", "/");
+  const std::vector<std::string> tasks = MakePlan(config, 1).Job("train").tasks;
+  // main (also the Fig. 4a point w_out 15) x3, Fig. 4a w_out 20 x1, Fig. 5a spatial and fixed x3
+  ASSERT_EQ(tasks.size(), 10u);
+  int sweep_only = 0;
+  for (const std::string& t : tasks) sweep_only += t.find("out20") != std::string::npos;
+  EXPECT_EQ(sweep_only, 1) << FormatPlan(MakePlan(config, 1));
+  EXPECT_EQ(config.RunSeeds(true), std::vector<uint64_t>{1});
+  EXPECT_EQ(config.RunSeeds(false), (std::vector<uint64_t>{1, 2, 3}));
+  j["windows"]["sweep_seeds"] = -1;
+  EXPECT_THROW(ParseBenchConfig(j.dump(), "tiny.json", "/"), Error);
+}
+
 TEST(Plan, TasksInAnyOrderGiveThePlainRunsFilesAndFigures) {
   Scratch scratch("order");
   const BenchConfig config = ParseBenchConfig(TinyConfig(3, true), "tiny.json", "/");

@@ -126,6 +126,7 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.Ints("w_out_sweep", 1, 1000, &c.windows.w_out_sweep);
     f.Ints("w_in_sweep", 2, 1000, &c.windows.w_in_sweep);
     f.Number("sweep_d_px", Interval{0, 1000, true}, &c.windows.sweep_d_px);
+    f.Int("sweep_seeds", 0, 1000, &c.windows.sweep_seeds);
     f.Finish();
   }
   {
@@ -230,6 +231,14 @@ json BenchConfig::EmulationJson() const {
   return out;
 }
 
+std::vector<uint64_t> BenchConfig::RunSeeds(bool window_sweep_only) const {
+  std::vector<uint64_t> seeds = training.AllSeeds();
+  if (window_sweep_only && windows.sweep_seeds > 0 &&
+      windows.sweep_seeds < static_cast<int>(seeds.size()))
+    seeds.resize(static_cast<size_t>(windows.sweep_seeds));
+  return seeds;
+}
+
 json BenchConfig::ToJson() const {
   json split_json = {
       {"train", split.train}, {"validation", split.validation}, {"test", split.test}};
@@ -254,7 +263,8 @@ json BenchConfig::ToJson() const {
         {"w_out", windows.w_out},
         {"w_out_sweep", windows.w_out_sweep},
         {"w_in_sweep", windows.w_in_sweep},
-        {"sweep_d_px", windows.sweep_d_px}}},
+        {"sweep_d_px", windows.sweep_d_px},
+        {"sweep_seeds", windows.sweep_seeds}}},
       {"sampling",
        {{"spatial_d_px", sampling.spatial_d_px},
         {"fixed_f_ms", sampling.fixed_f_ms},

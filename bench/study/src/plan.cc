@@ -36,6 +36,22 @@ std::vector<RunSlot> TrainSlots(const BenchConfig& config) {
   return slots;
 }
 
+bool WindowSweepOnly(const RunSlot& slot) {
+  return slot.figure == "fig4a" || slot.figure == "fig4b";
+}
+
+// The train job's tasks in order: each run of TrainSlots once per seed it is trained with.
+struct TrainTask {
+  RunSlot slot;
+  uint64_t seed;
+};
+std::vector<TrainTask> TrainTasks(const BenchConfig& config) {
+  std::vector<TrainTask> tasks;
+  for (const RunSlot& slot : TrainSlots(config))
+    for (uint64_t seed : config.RunSeeds(WindowSweepOnly(slot))) tasks.push_back({slot, seed});
+  return tasks;
+}
+
 std::string SlotText(const RunSlot& slot) {
   if (!slot.same_time_span) return slot.figure + " " + slot.spec.Label();
   char buf[128];
@@ -126,10 +142,8 @@ StudyPlan MakePlan(const BenchConfig& config, int shards) {
   plan.jobs.push_back(
       {"collect", {"link the shards into the track stage, tracker errors"}, {"data"}});
   PlanJob train{"train", {}, {"collect"}};
-  // one task per run and training seed: task = run index x seeds + seed index
-  for (const RunSlot& slot : TrainSlots(config))
-    for (uint64_t seed : config.training.AllSeeds())
-      train.tasks.push_back(SlotText(slot) + ", seed " + std::to_string(seed));
+  for (const TrainTask& t : TrainTasks(config))
+    train.tasks.push_back(SlotText(t.slot) + ", seed " + std::to_string(t.seed));
   plan.jobs.push_back(train);
   plan.jobs.push_back({"aggregate",
                        {std::string(config.recorded.enabled ? "sim-to-real training, " : "") +
@@ -172,15 +186,15 @@ void RunPlanTask(const BenchConfig& config, const StudyOptions& options, const s
   } else if (job == "collect") {
     TrackStage(c.stage, SimulateStage(c.stage));
   } else if (job == "train") {
-    const std::vector<uint64_t> seeds = c.config.training.AllSeeds();
-    const RunSlot slot = TrainSlots(c.config)[static_cast<size_t>(task) / seeds.size()];
-    const uint64_t seed = seeds[static_cast<size_t>(task) % seeds.size()];
+    const auto [slot, seed] = TrainTasks(c.config)[static_cast<size_t>(task)];
     const TrainInputs in = LoadTrainInputs(c);
     const RunSpec spec = ResolveSlot(c.config, slot, in.tracks);
-    // A Fig. 5a run whose windows equal a run known up front is that run's task.
+    // A Fig. 5a run whose windows equal a run known up front is that run's task (if that run
+    // is trained with this seed: a Fig. 4-only run may have fewer).
     if (slot.same_time_span) {
-      for (const RunSlot& other : TrainSlots(c.config)) {
-        if (!other.same_time_span && other.spec.Label() == spec.Label()) {
+      for (const TrainTask& other : TrainTasks(c.config)) {
+        if (!other.slot.same_time_span && other.seed == seed &&
+            other.slot.spec.Label() == spec.Label()) {
           if (!options.quiet)
             std::fprintf(stderr, "train task %d: %s is trained by another task\n", task,
                          spec.Label().c_str());
@@ -209,9 +223,7 @@ bool PlanTaskComplete(const BenchConfig& config, const StudyOptions& options,
   if (job == "train") {
     if (!c.cache.IsComplete(track_key)) return false;
     const TrainInputs in = LoadTrainInputs(c);
-    const std::vector<uint64_t> seeds = c.config.training.AllSeeds();
-    const RunSlot slot = TrainSlots(c.config)[static_cast<size_t>(task) / seeds.size()];
-    const uint64_t seed = seeds[static_cast<size_t>(task) % seeds.size()];
+    const auto [slot, seed] = TrainTasks(c.config)[static_cast<size_t>(task)];
     return c.cache.IsComplete(TrainKey(c.config, in.tracked.key, in.recorded_hash,
                                        ResolveSlot(c.config, slot, in.tracks), seed));
   }

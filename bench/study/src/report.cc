@@ -428,13 +428,16 @@ void Fig5aMarkdown(const BenchConfig& config, const json& results, std::ostrings
 
 // Fig. 4a/b: the window sweeps.
 void Fig4Markdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
-  (void)config;
+  const size_t all = config.training.AllSeeds().size(), sweep = config.RunSeeds(true).size();
   for (const char* fig : {"fig4a", "fig4b"}) {
     if (results["figures"][fig].empty()) continue;
     md << "## "
        << (fig == std::string("fig4a") ? "Fig. 4a: RMSE vs w_out" : "Fig. 4b: RMSE vs w_in")
-       << " (spatial D = " << Fmt(config.windows.sweep_d_px, 0) << " px)\n\n"
-       << "| w_in | w_out | LSTM | constant velocity | ballistic + bounce "
+       << " (spatial D = " << Fmt(config.windows.sweep_d_px, 0) << " px)\n\n";
+    if (sweep < all)
+      md << "Runs that only this figure uses are trained with " << sweep << " of the " << all
+         << " seeds (`windows.sweep_seeds`); the main run with all of them.\n\n";
+    md << "| w_in | w_out | LSTM | constant velocity | ballistic + bounce "
           "|\n|---|---|---|---|---|\n";
     for (const auto& label : results["figures"][fig]) {
       const json& run = results["runs"][label.get<std::string>()];

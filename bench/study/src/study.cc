@@ -94,13 +94,14 @@ std::string Fig5aLabel(const BenchConfig& config, const std::string& strategy, d
 // and the baselines on the same windows. `first` gets the first seed's training (its model draws
 // Fig. 3 and seeds the sim-to-real stage).
 json RunWithSeeds(const StageContext& context, const StageOutput& tracked,
-                  const std::string& recorded_hash, const RunWindows& windows, Progress* progress,
-                  json* timings, StageOutput* first) {
+                  const std::string& recorded_hash, const RunWindows& windows,
+                  const std::vector<uint64_t>& seeds, Progress* progress, json* timings,
+                  StageOutput* first) {
   const BenchConfig& config = *context.config;
   const std::string label = windows.run.Label();
   std::map<std::string, std::vector<json>> lstm_scores;  // set -> per seed
   json per_seed = json::array();
-  for (uint64_t seed : config.training.AllSeeds()) {
+  for (uint64_t seed : seeds) {
     const StageOutput t = TrainStage(context, tracked, recorded_hash, windows, seed);
     (*timings)["train/" + label + "/seed" + std::to_string(seed)] = t.compute_seconds;
     if (per_seed.empty()) *first = t;
@@ -277,11 +278,17 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   for (const RunSlot& slot : StudySlots(config))
     runs.push_back({slot.figure, ResolveSlot(config, slot, tracks)});
 
-  std::set<std::string> labels;
-  for (const auto& [figure, spec] : runs) labels.insert(spec.Label());
-  Progress progress("study runs",
-                    static_cast<int64_t>(labels.size() * config.training.AllSeeds().size()),
-                    "trainings", options.quiet);
+  // A run trains with every seed unless only Fig. 4's window sweeps use it (windows.sweep_seeds).
+  std::map<std::string, bool> sweep_only;  // label -> used by Fig. 4 only
+  for (const auto& [figure, spec] : runs) {
+    const bool fig4 = figure == "fig4a" || figure == "fig4b";
+    auto [it, inserted] = sweep_only.emplace(spec.Label(), fig4);
+    if (!inserted) it->second = it->second && fig4;
+  }
+  int64_t trainings = 0;
+  for (const auto& [label, only] : sweep_only)
+    trainings += static_cast<int64_t>(config.RunSeeds(only).size());
+  Progress progress("study runs", trainings, "trainings", options.quiet);
   std::map<std::string, StageOutput> done;  // the first seed's training of each run
   RunWindows main_windows;
   json run_results = json::object();
@@ -292,7 +299,8 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
     if (done.count(label)) continue;
     RunWindows windows = SampleAndWindow(config, tracks, recorded, spec);
     run_results[label] =
-        RunWithSeeds(context, tracked, recorded_hash, windows, &progress, &timings, &done[label]);
+        RunWithSeeds(context, tracked, recorded_hash, windows, config.RunSeeds(sweep_only[label]),
+                     &progress, &timings, &done[label]);
     if (label == main_run.Label()) main_windows = std::move(windows);
   }
   progress.Finish();

@@ -60,6 +60,10 @@ struct WindowsConfig {
   std::vector<int> w_in_sweep;
   // The spatial step the window sweeps sample with (the paper's D = 2 px).
   double sweep_d_px = 2;
+  // How many of training.seeds the runs only Fig. 4's sweeps use are trained with (the first
+  // ones; 0 = all). Fig. 4 chooses window lengths, it tests none of the paper's comparisons, and
+  // its 10 extra runs would otherwise cost more than all of Fig. 5a at the paper's scale.
+  int sweep_seeds = 0;
 };
 
 struct SamplingConfig {
@@ -174,6 +178,10 @@ struct BenchConfig {
   RecordedConfig recorded;
   StatisticsConfig statistics;
   EndPointConfig endpoint;
+
+  // The training seeds of a run: all of training.seeds, or the first windows.sweep_seeds of them
+  // for a run that only Fig. 4's window sweeps use.
+  std::vector<uint64_t> RunSeeds(bool window_sweep_only) const;
 
   // The config as JSON (paths as written, every default filled in): for results.json and, with
   // the stage's own fields, for stage keys.
