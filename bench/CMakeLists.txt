@@ -73,6 +73,7 @@ add_library(evtraj_study_driver
   study/src/aggregate.cc
   study/src/regression.cc
   study/src/report.cc
+  study/src/study_results.cc
   study/src/plan.cc
   study/src/slurm.cc
   study/src/data_stages.cc

@@ -85,6 +85,7 @@ evtraj_test(bench/plot LIBS evtraj::plot OpenCV::imgcodecs OpenCV::imgproc OpenC
 evtraj_test(bench/cache LIBS evtraj::study)
 evtraj_test(bench/config LIBS evtraj::study)
 evtraj_test(bench/regression LIBS evtraj::study_driver)
+evtraj_test(bench/study_results LIBS evtraj::study_driver)
 evtraj_test(bench/study LIBS evtraj::study_driver)
 evtraj_test(bench/plan LIBS evtraj::study_driver)
 evtraj_test(bench/stage_key LIBS evtraj::study_driver)

@@ -48,9 +48,10 @@ void TableMarkdown(const json& methods, std::ostringstream& md) {
 
 }  // namespace
 
-void EndPointMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
-  if (!results.contains("endpoint")) return;
-  const json& e = results["endpoint"];
+void EndPointMarkdown(const BenchConfig& config, const StudyResults& results,
+                      std::ostringstream& md) {
+  if (results.endpoint.is_null()) return;
+  const json& e = results.endpoint;
   md << "## End-point prediction (issue 16)\n\n"
         "At every tracker sample, where the trajectory ends (its last tracked point) and the time "
         "left until then, scored as the peer reports it: per throw the mean end-point error over "
@@ -104,11 +105,11 @@ void EndPointMarkdown(const BenchConfig& config, const json& results, std::ostri
   md << "![end point vs time to go, synthetic](endpoint_to_go_synthetic.png)\n\n";
 }
 
-void EndPointPlots(const json& results, const fs::path& results_dir) {
-  if (!results.contains("endpoint")) return;
+void EndPointPlots(const StudyResults& results, const fs::path& results_dir) {
+  if (results.endpoint.is_null()) return;
   for (const char* set : {"recorded", "synthetic"}) {
-    if (!results["endpoint"].contains(set)) continue;
-    const json& curves = results["endpoint"][set]["to_go"];
+    if (!results.endpoint.contains(set)) continue;
+    const json& curves = results.endpoint[set]["to_go"];
     plot::LinePlot p;
     p.title = std::string("End-point error vs time to go (") + set + ")";
     p.x_axis.label = "time to go (ms)";

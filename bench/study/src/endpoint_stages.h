@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "evtraj/study/study_results.h"
 #include "stages.h"
 
 namespace evtraj::study {
@@ -23,10 +24,10 @@ nlohmann::json EndPointStudy(const StageContext& context, const StageOutput& tra
                              const std::string& recorded_hash, const RunWindows& main,
                              const StageOutput& synthetic_run, nlohmann::json* timings);
 
-// The report's end-point section (tables) and its plots (error vs time to go), when
-// results["endpoint"] exists.
-void EndPointMarkdown(const BenchConfig& config, const nlohmann::json& results,
+// The report's end-point section (tables) and its plots (error vs time to go), when the study
+// has one (results.endpoint not null: the JSON EndPointStudy returned).
+void EndPointMarkdown(const BenchConfig& config, const StudyResults& results,
                       std::ostringstream& md);
-void EndPointPlots(const nlohmann::json& results, const std::filesystem::path& results_dir);
+void EndPointPlots(const StudyResults& results, const std::filesystem::path& results_dir);
 
 }  // namespace evtraj::study

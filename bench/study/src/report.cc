@@ -39,54 +39,54 @@ std::string Fmt(double x, int digits = 2) {
   return buf;
 }
 
-double Metric(const json& run, const char* set, const char* predictor, const char* metric) {
-  if (!run.contains(set) || !run[set].contains(predictor)) return NAN;
-  return run[set][predictor][metric].get<double>();
+// A score's figure by metric name.
+double MetricOf(const ScoreResult& score, const std::string& metric) {
+  if (metric == "spatial_rmse_px") return score.spatial_rmse_px;
+  if (metric == "temporal_rmse_ms") return score.temporal_rmse_ms;
+  if (metric == "final_spatial_rmse_px") return score.final_spatial_rmse_px;
+  return score.final_temporal_rmse_ms;
+}
+
+double Metric(const RunResult& run, const char* set, const char* predictor, const char* metric) {
+  const ScoreResult* score = run.Score(set, predictor);
+  return score == nullptr ? NAN : MetricOf(*score, metric);
 }
 
 // The std over seeds (or folds) of a figure; 0 for a single evaluation.
-double MetricStd(const json& run, const char* set, const char* predictor, const char* metric) {
-  if (!run.contains(set) || !run[set].contains(predictor)) return 0;
-  const json& score = run[set][predictor];
-  if (!score.contains("over") || score["over"][metric]["n"].get<int>() < 2) return 0;
-  return score["over"][metric]["std"].get<double>();
+double MetricStd(const RunResult& run, const char* set, const char* predictor, const char* metric) {
+  const ScoreResult* score = run.Score(set, predictor);
+  return score == nullptr ? 0 : score->Spread(metric);
 }
 
 // "x" or, for a figure over several seeds or folds, "mean ± std".
-std::string Cell(const json& score, const char* metric, int digits = 2) {
-  if (score.is_null() || !score.contains(metric)) return "n/a";
-  std::string out = Fmt(score[metric].get<double>(), digits);
-  if (score.contains("over") && score["over"][metric]["n"].get<int>() > 1)
-    out += " ± " + Fmt(score["over"][metric]["std"].get<double>(), digits);
+std::string Cell(const ScoreResult* score, const char* metric, int digits = 2) {
+  if (score == nullptr) return "n/a";
+  std::string out = Fmt(MetricOf(*score, metric), digits);
+  if (score->over.count(metric) && score->over.at(metric).n > 1)
+    out += " ± " + Fmt(score->over.at(metric).std, digits);
   return out;
 }
 
 // A score's spatial RMSE with its 95 % interval over test throws: "x [lo, hi]".
-std::string CellWithInterval(const json& score) {
-  if (score.is_null() || !score.contains("spatial_rmse_px")) return "n/a";
+std::string CellWithInterval(const ScoreResult* score) {
+  if (score == nullptr) return "n/a";
   std::string out = Cell(score, "spatial_rmse_px");
-  const json* ci = nullptr;
-  if (score.contains("pooled"))
-    ci = &score["pooled"]["spatial"];
-  else if (score.contains("stats"))
-    ci = &score["stats"]["spatial_rmse_px"];
-  if (ci != nullptr && ci->contains("ci_low"))
-    out += " [" + Fmt((*ci)["ci_low"].get<double>()) + ", " + Fmt((*ci)["ci_high"].get<double>()) +
-           "]";
+  if (const IntervalResult* ci = score->SpatialInterval())
+    out += " [" + Fmt(ci->ci_low) + ", " + Fmt(ci->ci_high) + "]";
   return out;
 }
 
-std::string ErrorCells(const json& run, const char* set) {
+std::string ErrorCells(const RunResult& run, const char* set) {
   std::string out;
   for (const char* p : kPredictors) {
-    const json score = run.contains(set) && run[set].contains(p) ? run[set][p] : json();
+    const ScoreResult* score = run.Score(set, p);
     out += " " + Cell(score, "spatial_rmse_px") + " / " + Cell(score, "temporal_rmse_ms") + " |";
   }
   return out;
 }
 
 // Line plot of spatial (or temporal) RMSE against a run parameter, one series per predictor.
-void SweepPlot(const json& results, const std::string& figure, const char* x_field,
+void SweepPlot(const StudyResults& results, const std::string& figure, const char* x_field,
                const std::string& x_label, const char* metric, const std::string& y_label,
                const std::string& title, const fs::path& path) {
   plot::LinePlot p;
@@ -96,11 +96,11 @@ void SweepPlot(const json& results, const std::string& figure, const char* x_fie
   for (size_t k = 0; k < 3; ++k) {
     plot::Series s;
     s.name = kPredictorNames[k];
-    for (const auto& label : results["figures"][figure]) {
-      const json& run = results["runs"][label.get<std::string>()];
+    for (const std::string& label : results.figures.at(figure)) {
+      const RunResult& run = results.Run(label);
       const double y = Metric(run, "test", kPredictors[k], metric);
       if (!std::isfinite(y)) continue;
-      s.x.push_back(run[x_field].get<double>());
+      s.x.push_back(x_field == std::string("w_in") ? run.w_in : run.w_out);
       s.y.push_back(y);
       s.y_std.push_back(MetricStd(run, "test", kPredictors[k], metric));
     }
@@ -114,9 +114,9 @@ void SweepPlot(const json& results, const std::string& figure, const char* x_fie
 
 // Spatial RMSE against the mean sampling rate, fixed-rate F against spatial D, one pair of series
 // per predictor in `predictors` (indices into kPredictors), over `runs`.
-void StrategyPlot(const std::vector<const json*>& runs, std::initializer_list<size_t> predictors,
-                  const std::string& title, const std::string& x_label, const std::string& y_label,
-                  const fs::path& path) {
+void StrategyPlot(const std::vector<const RunResult*>& runs,
+                  std::initializer_list<size_t> predictors, const std::string& title,
+                  const std::string& x_label, const std::string& y_label, const fs::path& path) {
   plot::LinePlot p;
   p.title = title;
   p.x_axis.label = x_label;
@@ -132,12 +132,12 @@ void StrategyPlot(const std::vector<const json*>& runs, std::initializer_list<si
       series.color = plot::PaletteColor(2 * k + s);
       series.marker = s == 0 ? plot::Marker::kCircle : plot::Marker::kSquare;
       std::vector<std::tuple<double, double, double>> points;  // rate, RMSE, its std
-      for (const json* run : runs) {
-        if ((*run)["strategy"] != strategies[s]) continue;
+      for (const RunResult* run : runs) {
+        if (run->strategy != strategies[s]) continue;
         const double y = Metric(*run, "test", kPredictors[k], "spatial_rmse_px");
         if (std::isfinite(y))
-          points.push_back({(*run)["rates"]["mean_hz"].get<double>(), y,
-                            MetricStd(*run, "test", kPredictors[k], "spatial_rmse_px")});
+          points.push_back(
+              {run->rates.mean_hz, y, MetricStd(*run, "test", kPredictors[k], "spatial_rmse_px")});
       }
       std::sort(points.begin(), points.end());
       bool spread = false;
@@ -158,27 +158,27 @@ void StrategyPlot(const std::vector<const json*>& runs, std::initializer_list<si
 }
 
 // Table 1 as a plot: mean ± std rate per D, synthetic, recorded and the paper.
-void RatePlot(const json& results, const fs::path& path) {
+void RatePlot(const StudyResults& results, const fs::path& path) {
   plot::LinePlot p;
   p.title = "Computational rate of spatial sampling (Table 1)";
   p.x_axis.label = "spatial step D (px)";
   p.y_axis.label = "rate (Hz), mean +- std over trajectories";
-  auto add = [&](const json& table, const std::string& name, bool paper) {
+  auto add = [&](const RateTableResult& table, const std::string& name, bool paper) {
     plot::Series s;
     s.name = name;
-    for (const auto& row : table["rows"]) {
-      if (row["strategy"] != "spatial") continue;
-      const double mean = paper ? row["paper_mean_hz"].get<double>() : row["mean_hz"].get<double>();
+    for (const RateRowResult& row : table.rows) {
+      if (row.strategy != "spatial") continue;
+      const double mean = paper ? row.paper_mean_hz : row.mean_hz;
       if (paper && mean == 0) continue;
-      s.x.push_back(row["D_px"].get<double>());
+      s.x.push_back(row.D_px);
       s.y.push_back(mean);
-      s.y_std.push_back(paper ? row["paper_std_hz"].get<double>() : row["std_hz"].get<double>());
+      s.y_std.push_back(paper ? row.paper_std_hz : row.std_hz);
     }
     if (!s.x.empty()) p.series.push_back(std::move(s));
   };
-  add(results["rates"]["synthetic"], "synthetic", false);
-  if (results["rates"].contains("recorded")) add(results["rates"]["recorded"], "recorded", false);
-  add(results["rates"]["synthetic"], "paper", true);
+  add(results.rates.synthetic, "synthetic", false);
+  if (!results.rates.recorded.rows.empty()) add(results.rates.recorded, "recorded", false);
+  add(results.rates.synthetic, "paper", true);
   plot::WritePng(path, p);
 }
 
@@ -263,18 +263,19 @@ void OverlayPlot(const std::vector<Track>& synthetic, const std::vector<Track>& 
   if (!p.series.empty()) plot::WritePng(path, p);
 }
 
-std::string ShapeCell(const json& stats, const char* field, int digits) {
-  const json& d = stats[field];
-  return Fmt(d["median"].get<double>(), digits) + " [" + Fmt(d["p10"].get<double>(), digits) +
-         ", " + Fmt(d["p90"].get<double>(), digits) + "]";
+std::string ShapeCell(const ShapeResult& stats, const char* field, int digits) {
+  const auto it = stats.fields.find(field);
+  if (it == stats.fields.end()) return "n/a";
+  const QuantilesResult& d = it->second;
+  return Fmt(d.median, digits) + " [" + Fmt(d.p10, digits) + ", " + Fmt(d.p90, digits) + "]";
 }
 
-std::string ShapeTableMarkdown(const json& shapes) {
-  const bool rec = shapes.contains("recorded");
+std::string ShapeTableMarkdown(const ShapeResult& synthetic, const ShapeResult& recorded) {
+  const bool rec = recorded.trajectories > 0;
   std::ostringstream md;
-  md << "| per trajectory (median [p10, p90]) | synthetic (" << shapes["synthetic"]["trajectories"]
-     << ") |" << (rec ? " recorded (" + shapes["recorded"]["trajectories"].dump() + ") |" : "")
-     << "\n|---|---|" << (rec ? "---|" : "") << "\n";
+  md << "| per trajectory (median [p10, p90]) | synthetic (" << synthetic.trajectories << ") |"
+     << (rec ? " recorded (" + std::to_string(recorded.trajectories) + ") |" : "") << "\n|---|---|"
+     << (rec ? "---|" : "") << "\n";
   const std::tuple<const char*, const char*, int> rows[] = {
       {"duration_s", "duration (s)", 2},      {"mean_speed_pxps", "mean image speed (px/s)", 0},
       {"bounces", "table bounces seen", 0},   {"v_min_px", "highest point, y (px)", 0},
@@ -282,26 +283,23 @@ std::string ShapeTableMarkdown(const json& shapes) {
       {"u_max_px", "rightmost x (px)", 0},    {"u_travel_px", "x travel, last - first (px)", 0},
       {"points", "tracker points", 0}};
   for (const auto& [field, name, digits] : rows) {
-    md << "| " << name << " | " << ShapeCell(shapes["synthetic"], field, digits) << " |";
-    if (rec) md << " " << ShapeCell(shapes["recorded"], field, digits) << " |";
+    md << "| " << name << " | " << ShapeCell(synthetic, field, digits) << " |";
+    if (rec) md << " " << ShapeCell(recorded, field, digits) << " |";
     md << "\n";
   }
   return md.str();
 }
 
-std::string RateTableMarkdown(const json& table) {
+std::string RateTableMarkdown(const RateTableResult& table) {
   std::ostringstream md;
   md << "| strategy | measured mean ± std (Hz) | paper (Hz) | trajectories |\n|---|---|---|---|\n";
-  for (const auto& row : table["rows"]) {
-    const bool raw = row["strategy"] == "raw";
-    md << "| " << (raw ? std::string("raw") : "D = " + Fmt(row["D_px"].get<double>(), 0) + " px")
-       << " | " << Fmt(row["mean_hz"].get<double>(), 0) << " ± "
-       << Fmt(row["std_hz"].get<double>(), 0) << " | "
-       << (row["paper_mean_hz"].get<double>() > 0
-               ? Fmt(row["paper_mean_hz"].get<double>(), 0) + " ± " +
-                     Fmt(row["paper_std_hz"].get<double>(), 0)
-               : "")
-       << " | " << row["trajectories"].get<int64_t>() << " |\n";
+  for (const RateRowResult& row : table.rows) {
+    const bool raw = row.strategy == "raw";
+    md << "| " << (raw ? std::string("raw") : "D = " + Fmt(row.D_px, 0) + " px") << " | "
+       << Fmt(row.mean_hz, 0) << " ± " << Fmt(row.std_hz, 0) << " | "
+       << (row.paper_mean_hz > 0 ? Fmt(row.paper_mean_hz, 0) + " ± " + Fmt(row.paper_std_hz, 0)
+                                 : "")
+       << " | " << row.trajectories << " |\n";
   }
   return md.str();
 }
@@ -312,7 +310,7 @@ namespace {
 
 // The PNG figures: Table 1, Fig. 4a/b, Fig. 5a (synthetic and recorded), Fig. 5b, Fig. 3 and the
 // synthetic-vs-recorded overlay.
-void WritePlots(const BenchConfig& config, const json& results, const ReportInputs& inputs,
+void WritePlots(const BenchConfig& config, const StudyResults& results, const ReportInputs& inputs,
                 const fs::path& results_dir) {
   const std::vector<Track>& tracks = inputs.tracks;
   const std::vector<Track>& recorded = inputs.recorded;
@@ -331,17 +329,15 @@ void WritePlots(const BenchConfig& config, const json& results, const ReportInpu
   SweepPlot(results, "fig4b", "w_in", "w_in (input samples)", "temporal_rmse_ms",
             "temporal RMSE (ms)", "Fig. 4b: temporal RMSE vs w_in",
             results_dir / "fig4b_temporal.png");
-  std::vector<const json*> fig5a;
-  for (const auto& label : results["figures"]["fig5a"])
-    fig5a.push_back(&results["runs"][label.get<std::string>()]);
+  std::vector<const RunResult*> fig5a;
+  for (const std::string& label : results.figures.at("fig5a")) fig5a.push_back(&results.Run(label));
   StrategyPlot(fig5a, {0, 1, 2}, "Spatial RMSE vs mean sampling rate (same time windows)",
                "mean sampling rate (Hz)", "spatial RMSE (px, log)",
                results_dir / "fig5a_strategies.png");
   OverlayPlot(tracks, recorded, results_dir / "sim_vs_recorded.png");
-  if (results.contains("recorded_fig5a")) {
-    std::vector<const json*> recorded_runs;
-    for (const auto& [label, run] : results["recorded_fig5a"].items())
-      recorded_runs.push_back(&run);
+  if (!results.recorded_fig5a.empty()) {
+    std::vector<const RunResult*> recorded_runs;
+    for (const auto& [label, run] : results.recorded_fig5a) recorded_runs.push_back(&run);
     StrategyPlot(recorded_runs, {0, 2},
                  "Recorded: spatial RMSE vs mean sampling rate (same time windows)",
                  "mean sampling rate on the recorded trajectories (Hz)",
@@ -352,37 +348,36 @@ void WritePlots(const BenchConfig& config, const json& results, const ReportInpu
 }
 
 // The study, its tracker error, the shape comparison and Table 1.
-void HeaderMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
-  (void)config;
+void HeaderMarkdown(const BenchConfig& config, const StudyResults& results,
+                    std::ostringstream& md) {
   md << "# evtraj study `" << config.name << "`\n\n"
      << "Generated by `evtraj bench --config " << config.source.filename().string() << "` (evtraj "
-     << results["program_version"].get<std::string>() << "). " << config.dataset.throws << " throws"
+     << results.program_version << "). " << config.dataset.throws << " throws"
      << (config.dataset.flips ? " (+ x-flips)" : "") << ", seed " << config.dataset.seed << ", "
      << (config.emulation.enabled ? "ROI tracker on emulated ATIS events"
                                   : "projected ground truth as tracker output")
      << ", " << config.training.epochs << " epochs, batch " << config.training.batch << ", Adam "
      << config.training.learning_rate << ", hidden " << config.training.hidden << ", decoder `"
      << config.training.decoder << "`.\n\n";
-  if (results["track"].contains("tracker_error_mean_px")) {
+  if (results.track.has_tracker_error) {
     md << "Tracker error against the projected ground truth: mean "
-       << Fmt(results["track"]["tracker_error_mean_px"].get<double>()) << " px, p95 "
-       << Fmt(results["track"]["tracker_error_p95_px"].get<double>()) << " px.\n\n";
+       << Fmt(results.track.tracker_error_mean_px) << " px, p95 "
+       << Fmt(results.track.tracker_error_p95_px) << " px.\n\n";
   }
-  if (results.contains("sim_vs_recorded")) {
+  if (results.has_shapes) {
     md << "## Synthetic vs recorded trajectories\n\n"
-       << ShapeTableMarkdown(results["sim_vs_recorded"])
+       << ShapeTableMarkdown(results.synthetic_shape, results.recorded_shape)
        << "\nImage y grows downwards; bounces are counted by `core/track_shape.h`.\n\n"
        << "![sim vs recorded](sim_vs_recorded.png)\n\n";
   }
-  md << "## Table 1: computational rate\n\n" << RateTableMarkdown(results["rates"]["synthetic"]);
-  if (results["rates"].contains("recorded"))
-    md << "\nRecorded trajectories:\n\n" << RateTableMarkdown(results["rates"]["recorded"]);
+  md << "## Table 1: computational rate\n\n" << RateTableMarkdown(results.rates.synthetic);
+  if (!results.rates.recorded.rows.empty())
+    md << "\nRecorded trajectories:\n\n" << RateTableMarkdown(results.rates.recorded);
   md << "\n![rates](table1_rates.png)\n\n";
 }
 
 // Fig. 5a on synthetic and on recorded data.
-void Fig5aMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
-  (void)config;
+void Fig5aMarkdown(const BenchConfig& config, const StudyResults& results, std::ostringstream& md) {
   md << "## Spatial vs fixed-rate sampling (Fig. 5a)\n\n"
      << "Same time spans for every strategy: w_in ≈ " << config.sampling.input_window_ms
      << " ms and w_out ≈ " << config.sampling.output_window_ms
@@ -391,35 +386,31 @@ void Fig5aMarkdown(const BenchConfig& config, const json& results, std::ostrings
      << "| strategy | mean rate (Hz) | w_in | w_out | LSTM | constant velocity | ballistic + "
         "bounce |\n"
      << "|---|---|---|---|---|---|---|\n";
-  auto row = [&](const json& run) {
-    md << "| " << run["strategy"].get<std::string>() << " "
-       << (run["strategy"] == "spatial" ? "D = " : "F = ") << Fmt(run["parameter"].get<double>(), 0)
-       << (run["strategy"] == "spatial" ? " px" : " ms") << " | "
-       << Fmt(run["rates"]["mean_hz"].get<double>(), 0) << " | " << run["w_in"].get<int>() << " | "
-       << run["w_out"].get<int>() << " |" << ErrorCells(run, "test") << "\n";
+  auto row = [&](const RunResult& run) {
+    const bool spatial = run.strategy == "spatial";
+    md << "| " << run.strategy << " " << (spatial ? "D = " : "F = ") << Fmt(run.parameter, 0)
+       << (spatial ? " px" : " ms") << " | " << Fmt(run.rates.mean_hz, 0) << " | " << run.w_in
+       << " | " << run.w_out << " |" << ErrorCells(run, "test") << "\n";
   };
-  for (const auto& label : results["figures"]["fig5a"])
-    row(results["runs"][label.get<std::string>()]);
+  for (const std::string& label : results.figures.at("fig5a")) row(results.Run(label));
   md << "\nPaper: " << kPaperSpatialD2Px << " px at D = 2 px against " << kPaperFixed200HzPx
      << " px at 200 Hz (F = 5 ms).\n\n![fig5a](fig5a_strategies.png)\n\n"
      << "![fig5b](fig5b_rate_over_time.png)\n\n";
-  if (results.contains("recorded_fig5a") && !results["recorded_fig5a"].empty()) {
+  if (!results.recorded_fig5a.empty()) {
     md << "### The same comparison on the recorded trajectories\n\n"
        << "Trained and tested on the 70 real trajectories (70/10/20 split of throws, with flips); "
           "windows span the same times at each sampling's mean rate on them. Cells as above.\n\n"
        << "| strategy | mean rate (Hz) | w_in | w_out | LSTM | constant velocity | ballistic + "
           "bounce |\n"
        << "|---|---|---|---|---|---|---|\n";
-    std::vector<const json*> rows;
-    for (const auto& [label, run] : results["recorded_fig5a"].items()) rows.push_back(&run);
-    std::sort(rows.begin(), rows.end(), [](const json* a, const json* b) {
-      return std::make_pair((*a)["strategy"].get<std::string>() != "spatial",
-                            (*a)["parameter"].get<double>()) <
-             std::make_pair((*b)["strategy"].get<std::string>() != "spatial",
-                            (*b)["parameter"].get<double>());
+    std::vector<const RunResult*> rows;
+    for (const auto& [label, run] : results.recorded_fig5a) rows.push_back(&run);
+    std::sort(rows.begin(), rows.end(), [](const RunResult* a, const RunResult* b) {
+      return std::make_pair(a->strategy != "spatial", a->parameter) <
+             std::make_pair(b->strategy != "spatial", b->parameter);
     });
-    for (const json* run : rows) {
-      if (run->contains("skipped")) continue;
+    for (const RunResult* run : rows) {
+      if (!run->skipped.empty()) continue;
       row(*run);
     }
     md << "\n![fig5a recorded](fig5a_recorded.png)\n\n";
@@ -427,10 +418,10 @@ void Fig5aMarkdown(const BenchConfig& config, const json& results, std::ostrings
 }
 
 // Fig. 4a/b: the window sweeps.
-void Fig4Markdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
+void Fig4Markdown(const BenchConfig& config, const StudyResults& results, std::ostringstream& md) {
   const size_t all = config.training.AllSeeds().size(), sweep = config.RunSeeds(true).size();
   for (const char* fig : {"fig4a", "fig4b"}) {
-    if (results["figures"][fig].empty()) continue;
+    if (results.figures.at(fig).empty()) continue;
     md << "## "
        << (fig == std::string("fig4a") ? "Fig. 4a: RMSE vs w_out" : "Fig. 4b: RMSE vs w_in")
        << " (spatial D = " << Fmt(config.windows.sweep_d_px, 0) << " px)\n\n";
@@ -439,10 +430,9 @@ void Fig4Markdown(const BenchConfig& config, const json& results, std::ostringst
          << " seeds (`windows.sweep_seeds`); the main run with all of them.\n\n";
     md << "| w_in | w_out | LSTM | constant velocity | ballistic + bounce "
           "|\n|---|---|---|---|---|\n";
-    for (const auto& label : results["figures"][fig]) {
-      const json& run = results["runs"][label.get<std::string>()];
-      md << "| " << run["w_in"].get<int>() << " | " << run["w_out"].get<int>() << " |"
-         << ErrorCells(run, "test") << "\n";
+    for (const std::string& label : results.figures.at(fig)) {
+      const RunResult& run = results.Run(label);
+      md << "| " << run.w_in << " | " << run.w_out << " |" << ErrorCells(run, "test") << "\n";
     }
     md << "\n![" << fig << "](" << fig << "_spatial.png) ![" << fig << "](" << fig
        << "_temporal.png)\n\n";
@@ -450,32 +440,35 @@ void Fig4Markdown(const BenchConfig& config, const json& results, std::ostringst
 }
 
 // The main run, with its errors by window type.
-void MainRunMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
+void MainRunMarkdown(const BenchConfig& config, const StudyResults& results,
+                     std::ostringstream& md) {
   (void)config;
-  const json& main_run = results["runs"][results["main_run"].get<std::string>()];
-  md << "## Main run `" << results["main_run"].get<std::string>() << "`\n\n"
+  const RunResult& main_run = results.Run(results.main_run);
+  md << "## Main run `" << results.main_run << "`\n\n"
      << "| test set | LSTM | constant velocity | ballistic + bounce |\n|---|---|---|---|\n"
      << "| synthetic |" << ErrorCells(main_run, "test") << "\n";
-  if (main_run.contains("recorded"))
+  if (!main_run.recorded.empty())
     md << "| recorded (all 70, model trained on synthetic) |" << ErrorCells(main_run, "recorded")
        << "\n";
   md << "\n![fig3](fig3_trajectory.png)\n\n";
   // where the error comes from: per window type (first seed's test split)
-  if (main_run["test"]["lstm"].contains("stats")) {
+  const ScoreResult* lstm = main_run.Score("test", "lstm");
+  if (lstm != nullptr && lstm->stats.windows > 0) {
     md << "### Main run by window type (synthetic test split)\n\n"
        << "| window type | windows | throws | LSTM | constant velocity | ballistic + bounce |\n"
        << "|---|---|---|---|---|---|\n";
     for (const char* type : {"free_flight", "bounce_ahead", "bounce_in_input"}) {
-      const json& t = main_run["test"]["lstm"]["stats"]["by_window_type"][type];
-      md << "| " << type << " | " << t["windows"] << " | " << t["throws"] << " |";
+      const auto lt = lstm->stats.by_window_type.find(type);
+      const WindowTypeResult t =
+          lt == lstm->stats.by_window_type.end() ? WindowTypeResult{} : lt->second;
+      md << "| " << type << " | " << t.windows << " | " << t.throws << " |";
       for (const char* p : kPredictors) {
-        const json& score = main_run["test"].contains(p) ? main_run["test"][p] : json();
-        const json& bt = score.is_null() ? json() : score["stats"]["by_window_type"][type];
-        md << " "
-           << (bt.is_null() || !bt.contains("spatial_rmse_px")
-                   ? "n/a"
-                   : Fmt(bt["spatial_rmse_px"]["value"].get<double>()))
-           << " |";
+        const ScoreResult* score = main_run.Score("test", p);
+        const auto bt = score == nullptr ? std::map<std::string, WindowTypeResult>::const_iterator{}
+                                         : score->stats.by_window_type.find(type);
+        const bool has =
+            score != nullptr && bt != score->stats.by_window_type.end() && bt->second.windows > 0;
+        md << " " << (has ? Fmt(bt->second.spatial_rmse_px.value) : "n/a") << " |";
       }
       md << "\n";
     }
@@ -484,36 +477,36 @@ void MainRunMarkdown(const BenchConfig& config, const json& results, std::ostrin
 }
 
 // Synthetic vs recorded, statistic by statistic, with KS tests.
-void FidelityMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
+void FidelityMarkdown(const BenchConfig& config, const StudyResults& results,
+                      std::ostringstream& md) {
   (void)config;
-  if (results.contains("fidelity")) {
+  if (results.has_fidelity) {
     md << "## Fidelity: synthetic vs recorded, statistic by statistic\n\n"
        << "Per trajectory (gravity and apex ratio: per arc), median [p10, p90]; two-sample "
           "Kolmogorov–Smirnov p (p < 0.05: the distributions differ; the last column names the "
           "physical effect to look at).\n\n"
        << "| statistic | synthetic | recorded | KS p | if different |\n|---|---|---|---|---|\n";
-    auto q = [](const json& d) {
-      if (d["n"].get<int>() == 0) return std::string("n/a");
-      return Fmt(d["median"].get<double>()) + " [" + Fmt(d["p10"].get<double>()) + ", " +
-             Fmt(d["p90"].get<double>()) + "] (" + std::to_string(d["n"].get<int>()) + ")";
+    auto q = [](const QuantilesResult& d) {
+      if (d.n == 0) return std::string("n/a");
+      return Fmt(d.median) + " [" + Fmt(d.p10) + ", " + Fmt(d.p90) + "] (" + std::to_string(d.n) +
+             ")";
     };
-    for (const json& row : results["fidelity"]["rows"]) {
-      const std::string unit = row["unit"].get<std::string>();
-      md << "| " << row["statistic"].get<std::string>() << (unit.empty() ? "" : " (" + unit + ")")
-         << " | " << q(row["synthetic"]) << " | " << q(row["recorded"]) << " | "
-         << Fmt(row["ks_p"].get<double>(), 3) << " | "
-         << (row.contains("missing") ? row["missing"].get<std::string>() : "") << " |\n";
+    for (const FidelityRowResult& row : results.fidelity.rows) {
+      md << "| " << row.statistic << (row.unit.empty() ? "" : " (" + row.unit + ")") << " | "
+         << q(row.synthetic) << " | " << q(row.recorded) << " | " << Fmt(row.ks_p, 3) << " | "
+         << row.missing << " |\n";
     }
     md << "\n";
   }
 }
 
 // Sim-to-real over the recorded folds.
-void SimToRealMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
+void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
+                       std::ostringstream& md) {
   (void)config;
-  if (results.contains("sim_to_real")) {
-    const json& gap = results["sim_to_real"];
-    md << "## Sim-to-real (recorded trajectories, " << gap["folds"].size()
+  if (results.has_sim_to_real) {
+    const SimToRealResult& gap = results.sim_to_real;
+    md << "## Sim-to-real (recorded trajectories, " << gap.folds.size()
        << "-fold cross-validation by throw)\n\n"
        << "Every recorded throw is tested once. Cells: mean ± std over folds; in brackets the "
           "95 % bootstrap interval (over throws) of the RMSE pooled over all folds.\n\n"
@@ -526,14 +519,15 @@ void SimToRealMarkdown(const BenchConfig& config, const json& results, std::ostr
         {"constant_velocity", "constant velocity (no training)"},
         {"ballistic", "ballistic + bounce (fitted on the fold's recorded training throws)"}};
     for (const auto& [key, name] : models) {
-      if (!gap.contains(key)) continue;
-      md << "| " << name << " | " << CellWithInterval(gap[key]) << " | "
-         << Cell(gap[key], "temporal_rmse_ms") << " |\n";
+      const auto it = gap.models.find(key);
+      if (it == gap.models.end()) continue;
+      md << "| " << name << " | " << CellWithInterval(&it->second) << " | "
+         << Cell(&it->second, "temporal_rmse_ms") << " |\n";
     }
     std::string rates;
-    for (const json& fold : gap["folds"]) {
-      if (fold.contains("finetune_learning_rate"))
-        rates += (rates.empty() ? "" : ", ") + Fmt(fold["finetune_learning_rate"].get<double>(), 4);
+    for (const SimToRealFoldResult& fold : gap.folds) {
+      if (std::isfinite(fold.finetune_learning_rate))
+        rates += (rates.empty() ? "" : ", ") + Fmt(fold.finetune_learning_rate, 4);
     }
     if (!rates.empty()) {
       md << "\nFine-tuning starts from the synthetic model (its weights and normalisation); the "
@@ -546,9 +540,9 @@ void SimToRealMarkdown(const BenchConfig& config, const json& results, std::ostr
 }
 
 // The paper's comparisons as paired tests, with verdicts.
-void ComparisonsMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
-  (void)config;
-  if (results.contains("comparisons") && !results["comparisons"].empty()) {
+void ComparisonsMarkdown(const BenchConfig& config, const StudyResults& results,
+                         std::ostringstream& md) {
+  if (!results.comparisons.empty()) {
     md << "## The paper's comparisons, tested\n\n"
        << "Each is a paired comparison over the same test throws (spatial RMSE per throw; LSTM "
           "errors pooled over seeds or folds): the difference of the pooled RMSE with its "
@@ -560,35 +554,34 @@ void ComparisonsMarkdown(const BenchConfig& config, const json& results, std::os
        << ", \"reversed\" when B is, else \"not resolved at this scale\".\n\n"
        << "| comparison | throws | A | B | A − B (px) [interval] | Wilcoxon p | verdict |\n"
        << "|---|---|---|---|---|---|---|\n";
-    for (const json& cmp : results["comparisons"]) {
-      md << "| " << cmp["name"].get<std::string>() << " | " << cmp["throws"] << " | "
-         << cmp["a"].get<std::string>() << " | " << cmp["b"].get<std::string>() << " | ";
-      if (cmp.contains("comparison")) {
-        const json& d = cmp["comparison"]["difference"];
-        md << Fmt(d["value"].get<double>()) << " [" << Fmt(d["ci_low"].get<double>()) << ", "
-           << Fmt(d["ci_high"].get<double>()) << "] | "
-           << Fmt(cmp["comparison"]["wilcoxon"]["p"].get<double>(), 4) << " | ";
+    for (const ComparisonResult& cmp : results.comparisons) {
+      md << "| " << cmp.name << " | " << cmp.throws << " | " << cmp.a << " | " << cmp.b << " | ";
+      if (cmp.tested) {
+        const IntervalResult& d = cmp.difference;
+        md << Fmt(d.value) << " [" << Fmt(d.ci_low) << ", " << Fmt(d.ci_high) << "] | "
+           << Fmt(cmp.wilcoxon_p, 4) << " | ";
       } else {
         md << "n/a | n/a | ";
       }
-      md << "**" << cmp["verdict"].get<std::string>() << "** |\n";
+      md << "**" << cmp.verdict << "** |\n";
     }
     md << "\n";
   }
 }
 
 // What computing each stage took.
-void TimingsMarkdown(const BenchConfig& config, const json& results, std::ostringstream& md) {
+void TimingsMarkdown(const BenchConfig& config, const StudyResults& results,
+                     std::ostringstream& md) {
   (void)config;
   md << "## Stage timings (s)\n\nWhat computing each stage took (also when this run reused it); "
         "`total` is this run's wall time.\n\n| stage | seconds |\n|---|---|\n";
-  for (const auto& [stage, seconds] : results["timings_s"].items())
-    md << "| " << stage << " | " << Fmt(seconds.get<double>(), 1) << " |\n";
+  for (const auto& [stage, seconds] : results.timings_s)
+    md << "| " << stage << " | " << Fmt(seconds, 1) << " |\n";
 }
 
 }  // namespace
 
-void WriteReport(const BenchConfig& config, const json& results, const ReportInputs& inputs,
+void WriteReport(const BenchConfig& config, const StudyResults& results, const ReportInputs& inputs,
                  const fs::path& results_dir) {
   WritePlots(config, results, inputs, results_dir);
   EndPointPlots(results, results_dir);

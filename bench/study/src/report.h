@@ -9,6 +9,7 @@
 #include "evtraj/core/learn/window.h"
 #include "evtraj/core/track/track.h"
 #include "evtraj/study/config.h"
+#include "evtraj/study/study_results.h"
 
 namespace evtraj::study {
 
@@ -28,8 +29,8 @@ struct ReportInputs {
   std::vector<double> query_predictions;
 };
 
-// `results` is results.json's content.
-void WriteReport(const BenchConfig& config, const nlohmann::json& results,
-                 const ReportInputs& inputs, const std::filesystem::path& results_dir);
+// `results`: results.json's content, typed (ParseStudyResults).
+void WriteReport(const BenchConfig& config, const StudyResults& results, const ReportInputs& inputs,
+                 const std::filesystem::path& results_dir);
 
 }  // namespace evtraj::study

@@ -343,7 +343,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   results["timings_s"] = timings;
 
   WriteReport(
-      config, results,
+      config, ParseStudyResults(results),
       MakeReportInputs(config, tracks, recorded, main_windows, done.at(main_run.Label()).dir),
       results_dir);
   WriteFileAtomic(results_dir / "results.json", results.dump(2) + "\n");
