@@ -217,6 +217,91 @@ void CompareSpatialFixed(const std::string& name, const std::string& spatial,
                                  b["lstm"], config));
 }
 
+// Table 1, the shape statistics and the fidelity table: what the tracks are, before training.
+void DescribeTracks(const BenchConfig& config, const std::vector<Track>& tracks,
+                    const std::vector<Track>& recorded, json* results) {
+  // Table 1: computational rates of the raw tracker output and of spatial sampling.
+  const SpatialMode mode = ParseSpatialModeName(config.sampling.spatial_mode);
+  json rates = json::object();
+  rates["synthetic"] = RateTableToJson(ComputeRateTable(tracks, config.sampling.spatial_d_px, mode),
+                                       "synthetic (" + config.name + ")");
+  if (!recorded.empty())
+    rates["recorded"] =
+        RateTableToJson(ComputeRateTable(recorded, config.sampling.spatial_d_px, mode),
+                        "recorded (70 real ATIS trajectories)");
+  (*results)["rates"] = rates;
+
+  // How the synthetic throws compare with the recorded ones (what the scene is tuned to).
+  json shapes = {{"synthetic", ShapeStatsToJson(tracks)}};
+  if (!recorded.empty()) shapes["recorded"] = ShapeStatsToJson(recorded);
+  (*results)["sim_vs_recorded"] = shapes;
+  if (!recorded.empty())
+    (*results)["fidelity"] = FidelityTableJson(tracks, recorded, config.windows.sweep_d_px);
+}
+
+// The runs of the sweep: results.json's "runs" and "figures", the first seed's training of each
+// run (its model draws Fig. 3 and seeds the sim-to-real stage) and the main run's windows.
+struct SweepOutput {
+  json runs;
+  json figures;
+  std::map<std::string, StageOutput> first;
+  RunWindows main_windows;
+};
+SweepOutput RunSweep(const StageContext& context, const StageOutput& tracked,
+                     const std::vector<Track>& tracks, const std::vector<Track>& recorded,
+                     const std::string& recorded_hash, json* timings) {
+  const BenchConfig& config = *context.config;
+  const RunSpec main_run = MainRun(config);
+  std::vector<std::pair<std::string, RunSpec>> runs;  // (figure, spec)
+  for (const RunSlot& slot : StudySlots(config))
+    runs.push_back({slot.figure, ResolveSlot(config, slot, tracks)});
+
+  // A run trains with every seed unless only Fig. 4's window sweeps use it (windows.sweep_seeds).
+  std::map<std::string, bool> sweep_only;  // label -> used by Fig. 4 only
+  for (const auto& [figure, spec] : runs) {
+    const bool fig4 = figure == "fig4a" || figure == "fig4b";
+    auto [it, inserted] = sweep_only.emplace(spec.Label(), fig4);
+    if (!inserted) it->second = it->second && fig4;
+  }
+  int64_t trainings = 0;
+  for (const auto& [label, only] : sweep_only)
+    trainings += static_cast<int64_t>(config.RunSeeds(only).size());
+  Progress progress("study runs", trainings, "trainings", context.quiet);
+  SweepOutput out;
+  out.runs = json::object();
+  out.figures = {{"fig4a", json::array()}, {"fig4b", json::array()}, {"fig5a", json::array()}};
+  for (const auto& [figure, spec] : runs) {
+    const std::string label = spec.Label();
+    if (figure != "main") out.figures[figure].push_back(label);
+    if (out.first.count(label)) continue;
+    RunWindows windows = SampleAndWindow(config, tracks, recorded, spec);
+    out.runs[label] =
+        RunWithSeeds(context, tracked, recorded_hash, windows, config.RunSeeds(sweep_only[label]),
+                     &progress, timings, &out.first[label]);
+    if (label == main_run.Label()) out.main_windows = std::move(windows);
+  }
+  progress.Finish();
+  return out;
+}
+
+// The paper's comparisons on the synthetic test throws: the LSTM against each baseline (main
+// run) and D = sweep D against F = 5 ms (Fig. 5a).
+json SyntheticComparisons(const BenchConfig& config, const std::vector<Track>& tracks,
+                          const json& runs) {
+  json comparisons = json::array();
+  const json& main_test = runs[MainRun(config).Label()]["test"];
+  for (const char* baseline : {"ballistic", "constant_velocity"}) {
+    if (main_test.contains(baseline))
+      comparisons.push_back(Compare("synthetic: LSTM vs " + std::string(baseline) + " (main run)",
+                                    "lstm", main_test["lstm"], baseline, main_test[baseline],
+                                    config));
+  }
+  CompareSpatialFixed("synthetic Fig. 5a",
+                      Fig5aLabel(config, "spatial", config.windows.sweep_d_px, tracks),
+                      Fig5aLabel(config, "fixed", 5, tracks), runs, config, &comparisons);
+  return comparisons;
+}
+
 }  // namespace
 
 json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
@@ -254,72 +339,20 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
     recorded_hash = HashRecordedDir(config.recorded.path);
   }
 
-  // Table 1: computational rates of the raw tracker output and of spatial sampling.
-  const SpatialMode mode = ParseSpatialModeName(config.sampling.spatial_mode);
-  json rates = json::object();
-  rates["synthetic"] = RateTableToJson(ComputeRateTable(tracks, config.sampling.spatial_d_px, mode),
-                                       "synthetic (" + config.name + ")");
-  if (!recorded.empty())
-    rates["recorded"] =
-        RateTableToJson(ComputeRateTable(recorded, config.sampling.spatial_d_px, mode),
-                        "recorded (70 real ATIS trajectories)");
-  results["rates"] = rates;
-
-  // How the synthetic throws compare with the recorded ones (what the scene is tuned to).
-  json shapes = {{"synthetic", ShapeStatsToJson(tracks)}};
-  if (!recorded.empty()) shapes["recorded"] = ShapeStatsToJson(recorded);
-  results["sim_vs_recorded"] = shapes;
-  if (!recorded.empty())
-    results["fidelity"] = FidelityTableJson(tracks, recorded, config.windows.sweep_d_px);
+  DescribeTracks(config, tracks, recorded, &results);
 
   // The runs: the main one, the window sweeps of Fig. 4 and the strategy sweep of Fig. 5a.
   const RunSpec main_run = MainRun(config);
-  std::vector<std::pair<std::string, RunSpec>> runs;  // (figure, spec)
-  for (const RunSlot& slot : StudySlots(config))
-    runs.push_back({slot.figure, ResolveSlot(config, slot, tracks)});
-
-  // A run trains with every seed unless only Fig. 4's window sweeps use it (windows.sweep_seeds).
-  std::map<std::string, bool> sweep_only;  // label -> used by Fig. 4 only
-  for (const auto& [figure, spec] : runs) {
-    const bool fig4 = figure == "fig4a" || figure == "fig4b";
-    auto [it, inserted] = sweep_only.emplace(spec.Label(), fig4);
-    if (!inserted) it->second = it->second && fig4;
-  }
-  int64_t trainings = 0;
-  for (const auto& [label, only] : sweep_only)
-    trainings += static_cast<int64_t>(config.RunSeeds(only).size());
-  Progress progress("study runs", trainings, "trainings", options.quiet);
-  std::map<std::string, StageOutput> done;  // the first seed's training of each run
-  RunWindows main_windows;
-  json run_results = json::object();
-  json figures = {{"fig4a", json::array()}, {"fig4b", json::array()}, {"fig5a", json::array()}};
-  for (const auto& [figure, spec] : runs) {
-    const std::string label = spec.Label();
-    if (figure != "main") figures[figure].push_back(label);
-    if (done.count(label)) continue;
-    RunWindows windows = SampleAndWindow(config, tracks, recorded, spec);
-    run_results[label] =
-        RunWithSeeds(context, tracked, recorded_hash, windows, config.RunSeeds(sweep_only[label]),
-                     &progress, &timings, &done[label]);
-    if (label == main_run.Label()) main_windows = std::move(windows);
-  }
-  progress.Finish();
-  results["runs"] = run_results;
+  SweepOutput sweep = RunSweep(context, tracked, tracks, recorded, recorded_hash, &timings);
+  const json& run_results = sweep.runs;
+  std::map<std::string, StageOutput>& done = sweep.first;
+  const RunWindows& main_windows = sweep.main_windows;
+  results["runs"] = sweep.runs;
   results["main_run"] = main_run.Label();
-  results["figures"] = figures;
+  results["figures"] = sweep.figures;
 
   // The paper's comparisons as paired tests over the same test throws.
-  json comparisons = json::array();
-  const json& main_test = run_results[main_run.Label()]["test"];
-  for (const char* baseline : {"ballistic", "constant_velocity"}) {
-    if (main_test.contains(baseline))
-      comparisons.push_back(Compare("synthetic: LSTM vs " + std::string(baseline) + " (main run)",
-                                    "lstm", main_test["lstm"], baseline, main_test[baseline],
-                                    config));
-  }
-  CompareSpatialFixed("synthetic Fig. 5a",
-                      Fig5aLabel(config, "spatial", config.windows.sweep_d_px, tracks),
-                      Fig5aLabel(config, "fixed", 5, tracks), run_results, config, &comparisons);
+  json comparisons = SyntheticComparisons(config, tracks, run_results);
   if (!recorded.empty()) {
     results["sim_to_real"] = SimToReal(context, done.at(main_run.Label()), recorded_hash,
                                        main_windows, &timings, &comparisons);
