@@ -83,6 +83,41 @@ TEST(Study, RunsEndToEndAndReusesItsStages) {
             first["runs"]["spatial_D4_in10_out15"]["training"]["epochs_done"]);
 }
 
+TEST(Study, DatasetSeedsTrainEachRunOnEachDataSet) {
+  const fs::path root =
+      fs::temp_directory_path() / ("evtraj_study_datasets_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  StudyOptions options;
+  options.cache_dir = root / "cache";
+  options.results_dir = root / "results";
+  options.quiet = true;
+  // One data set (seed 3, as dataset.seed): the plain study's figures.
+  const json one = RunStudy(ParseBenchConfig(TinyConfig(2), "tiny.json", root), options);
+  json two_config = json::parse(TinyConfig(2));
+  two_config["dataset"]["seeds"] = {3, 4};
+  const json two = RunStudy(ParseBenchConfig(two_config.dump(), "tiny.json", root), options);
+  ASSERT_EQ(two["datasets"].size(), 2u);
+  EXPECT_NE(two["datasets"][0]["simulate"], two["datasets"][1]["simulate"]);  // other throws
+  EXPECT_EQ(two["simulate"], one["simulate"]);  // the first data set is the plain one
+  const json& run = two["runs"]["spatial_D4_in10_out15"];
+  const json& plain = one["runs"]["spatial_D4_in10_out15"];
+  ASSERT_EQ(run["seeds"].size(), 2u);
+  EXPECT_EQ(run["seeds"][1]["dataset_seed"], 4);
+  // the first data set's training is the plain study's (reused from the cache)
+  EXPECT_EQ(run["seeds"][0]["test"]["spatial_rmse_px"], plain["test"]["lstm"]["spatial_rmse_px"]);
+  for (const char* p : {"lstm", "ballistic"}) {
+    SCOPED_TRACE(p);
+    const json& score = run["test"][p];
+    EXPECT_EQ(score["evaluations"], 2);
+    // the two data sets' test throws are different throws: pooled, twice as many
+    EXPECT_EQ(score["per_throw"]["spatial"]["ids"].size(),
+              2 * plain["test"][p]["per_throw"]["spatial"]["ids"].size());
+    EXPECT_NEAR(score["spatial_rmse_px"].get<double>(),
+                score["over"]["spatial_rmse_px"]["mean"].get<double>(), 1e-12);
+  }
+  fs::remove_all(root);
+}
+
 TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EVTRAJ_REQUIRE_SHARED("recorded/trajectories");
   const fs::path root =

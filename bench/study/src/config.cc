@@ -20,6 +20,20 @@ namespace {
 
 using Fields = JsonFields;
 
+// An optional non-empty array of distinct seeds.
+void ReadSeeds(Fields& f, std::vector<uint64_t>* out) {
+  const json* v = f.Get("seeds");
+  if (v == nullptr) return;
+  if (!v->is_array() || v->empty()) f.Bad(f.PathOf("seeds"), *v, "a non-empty array of seeds");
+  for (size_t i = 0; i < v->size(); ++i) {
+    if (!(*v)[i].is_number_unsigned())
+      f.Bad(f.PathOf("seeds") + "/" + std::to_string(i), (*v)[i], "a non-negative integer seed");
+    out->push_back((*v)[i].get<uint64_t>());
+  }
+  const std::set<uint64_t> unique(out->begin(), out->end());
+  if (unique.size() != out->size()) f.BadMessage(f.PathOf("seeds"), "values must be distinct");
+}
+
 fs::path Resolve(const fs::path& base_dir, const std::string& text) {
   const fs::path p(text);
   return (p.is_absolute() ? p : base_dir / p).lexically_normal();
@@ -101,6 +115,7 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     Fields f = top.ObjectOrEmpty("dataset");
     f.Int("throws", 1, 100000, &c.dataset.throws);
     f.Seed("seed", &c.dataset.seed);
+    ReadSeeds(f, &c.dataset.seeds);
     f.Bool("flips", &c.dataset.flips);
     f.Int("threads", 1, 256, &c.dataset.threads);
     f.Finish();
@@ -146,18 +161,7 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.Int("hidden", 1, 4096, &c.training.hidden);
     f.String("decoder", {"repeat", "ar", "zeros"}, &c.training.decoder);
     f.Seed("seed", &c.training.seed);
-    if (const json* v = f.Get("seeds")) {
-      if (!v->is_array() || v->empty()) f.Bad(f.PathOf("seeds"), *v, "a non-empty array of seeds");
-      for (size_t i = 0; i < v->size(); ++i) {
-        if (!(*v)[i].is_number_unsigned())
-          f.Bad(f.PathOf("seeds") + "/" + std::to_string(i), (*v)[i],
-                "a non-negative integer seed");
-        c.training.seeds.push_back((*v)[i].get<uint64_t>());
-      }
-      const std::set<uint64_t> unique(c.training.seeds.begin(), c.training.seeds.end());
-      if (unique.size() != c.training.seeds.size())
-        f.BadMessage(f.PathOf("seeds"), "values must be distinct");
-    }
+    ReadSeeds(f, &c.training.seeds);
     f.Int("threads", 1, 256, &c.training.threads);
     f.Finish();
   }
@@ -231,6 +235,13 @@ json BenchConfig::EmulationJson() const {
   return out;
 }
 
+BenchConfig BenchConfig::ForDatasetSeed(uint64_t seed) const {
+  BenchConfig c = *this;
+  c.dataset.seed = seed;
+  c.dataset.seeds.clear();
+  return c;
+}
+
 std::vector<uint64_t> BenchConfig::RunSeeds(bool window_sweep_only) const {
   std::vector<uint64_t> seeds = training.AllSeeds();
   if (window_sweep_only && windows.sweep_seeds > 0 &&
@@ -253,6 +264,7 @@ json BenchConfig::ToJson() const {
       {"dataset",
        {{"throws", dataset.throws},
         {"seed", dataset.seed},
+        {"seeds", dataset.AllSeeds()},
         {"flips", dataset.flips},
         {"threads", dataset.threads}}},
       {"split", split_json},

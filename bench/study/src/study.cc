@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <thread>
 
@@ -90,48 +91,90 @@ std::string Fig5aLabel(const BenchConfig& config, const std::string& strategy, d
   return "";
 }
 
-// One run of the sweep: a training per seed (figures mean ± std over seeds, per-seed values kept)
-// and the baselines on the same windows. `first` gets the first seed's training (its model draws
-// Fig. 3 and seeds the sim-to-real stage).
-json RunWithSeeds(const StageContext& context, const StageOutput& tracked,
-                  const std::string& recorded_hash, const RunWindows& windows,
+// One data set of the study (one of dataset.seeds): its config, stage context, stages and tracks.
+// Held by unique_ptr: `context` points into `config`.
+struct DataSet {
+  BenchConfig config;
+  StageContext context;
+  StageOutput simulated;
+  StageOutput tracked;
+  std::vector<TrackedThrow> throws;
+  std::vector<Track> tracks;
+};
+
+// Data set k's test throws are ids + k * kDataSetIdStride in pooled scores: the throws of two
+// data sets are different throws (recorded throws are the same in every data set).
+constexpr int32_t kDataSetIdStride = 1 << 24;
+
+json OffsetThrowIds(json score, int k) {
+  if (k == 0 || !score.contains("per_throw")) return score;
+  for (auto& [metric, sums] : score["per_throw"].items())
+    for (auto& id : sums["ids"]) id = id.get<int32_t>() + k * kDataSetIdStride;
+  return score;
+}
+
+// One run of the sweep: a training per data set and seed (figures mean ± std over them,
+// per-seed values kept) and the baselines on the same windows. `windows[k]` are data set k's.
+// `first` gets the first data set's first training (its model draws Fig. 3 and seeds the
+// sim-to-real stage).
+json RunWithSeeds(const std::vector<std::unique_ptr<DataSet>>& data,
+                  const std::string& recorded_hash, const std::vector<RunWindows>& windows,
                   const std::vector<uint64_t>& seeds, Progress* progress, json* timings,
                   StageOutput* first) {
-  const BenchConfig& config = *context.config;
-  const std::string label = windows.run.Label();
-  std::map<std::string, std::vector<json>> lstm_scores;  // set -> per seed
+  const BenchConfig& config = data[0]->config;
+  const std::string label = windows[0].run.Label();
+  const bool several = data.size() > 1;
+  auto suffix = [&](size_t k) {
+    return several ? "/data" + std::to_string(data[k]->config.dataset.seed) : std::string();
+  };
+  std::map<std::string, std::vector<json>> lstm_scores;  // set -> per (data set, seed)
+  std::map<std::string, std::map<std::string, std::vector<json>>> baseline_scores;
   json per_seed = json::array();
-  for (uint64_t seed : seeds) {
-    const StageOutput t = TrainStage(context, tracked, recorded_hash, windows, seed);
-    (*timings)["train/" + label + "/seed" + std::to_string(seed)] = t.compute_seconds;
-    if (per_seed.empty()) *first = t;
-    json brief = {{"seed", seed},
-                  {"training",
-                   {{"best_epoch", t.summary["training"]["best_epoch"]},
-                    {"best_val_loss", t.summary["training"]["best_val_loss"]},
-                    {"seconds", t.summary["training"]["seconds"]}}}};
-    for (const char* set : {"test", "recorded"}) {
-      if (!t.summary.contains(set) || !t.summary[set].contains("lstm")) continue;
-      lstm_scores[set].push_back(t.summary[set]["lstm"]);
-      for (const char* m : {"spatial_rmse_px", "temporal_rmse_ms"})
-        brief[set][m] = t.summary[set]["lstm"][m];
+  json fitted;
+  for (size_t k = 0; k < data.size(); ++k) {
+    const StageContext& context = data[k]->context;
+    for (uint64_t seed : seeds) {
+      const StageOutput t = TrainStage(context, data[k]->tracked, recorded_hash, windows[k], seed);
+      (*timings)["train/" + label + "/seed" + std::to_string(seed) + suffix(k)] = t.compute_seconds;
+      if (per_seed.empty()) *first = t;
+      json brief = {{"seed", seed},
+                    {"training",
+                     {{"best_epoch", t.summary["training"]["best_epoch"]},
+                      {"best_val_loss", t.summary["training"]["best_val_loss"]},
+                      {"seconds", t.summary["training"]["seconds"]}}}};
+      if (several) brief["dataset_seed"] = data[k]->config.dataset.seed;
+      for (const char* set : {"test", "recorded"}) {
+        if (!t.summary.contains(set) || !t.summary[set].contains("lstm")) continue;
+        lstm_scores[set].push_back(set == std::string("test")
+                                       ? OffsetThrowIds(t.summary[set]["lstm"], int(k))
+                                       : t.summary[set]["lstm"]);
+        for (const char* m : {"spatial_rmse_px", "temporal_rmse_ms"})
+          brief[set][m] = t.summary[set]["lstm"][m];
+      }
+      per_seed.push_back(brief);
+      progress->Advance();
     }
-    per_seed.push_back(brief);
-    progress->Advance();
+    if (config.baselines.enabled) {
+      const StageOutput b = BaselineStage(context, data[k]->tracked, recorded_hash, windows[k]);
+      (*timings)["baselines/" + label + suffix(k)] = b.compute_seconds;
+      for (const char* set : {"test", "recorded"}) {
+        if (!b.summary.contains(set)) continue;
+        for (const auto& [predictor, score] : b.summary[set].items())
+          baseline_scores[set][predictor].push_back(
+              set == std::string("test") ? OffsetThrowIds(score, int(k)) : score);
+      }
+      if (k == 0) fitted = b.summary["fitted"];
+    }
   }
   json run = first->summary;
   run.erase("seed");
   run["seeds"] = per_seed;
   for (auto& [set, scores] : lstm_scores) run[set]["lstm"] = CombineScores(scores, config);
-  if (config.baselines.enabled) {
-    const StageOutput b = BaselineStage(context, tracked, recorded_hash, windows);
-    (*timings)["baselines/" + label] = b.compute_seconds;
-    for (const char* set : {"test", "recorded"}) {
-      if (!b.summary.contains(set)) continue;
-      for (const auto& [predictor, score] : b.summary[set].items()) run[set][predictor] = score;
-    }
-    run["baselines_fitted"] = b.summary["fitted"];
-  }
+  // one data set: the baselines' own scores (deterministic: no seed to combine over)
+  for (auto& [set, by_predictor] : baseline_scores)
+    for (auto& [predictor, scores] : by_predictor)
+      run[set][predictor] = several ? CombineScores(scores, config) : scores.front();
+  if (config.baselines.enabled) run["baselines_fitted"] = fitted;
   return run;
 }
 
@@ -247,10 +290,11 @@ struct SweepOutput {
   std::map<std::string, StageOutput> first;
   RunWindows main_windows;
 };
-SweepOutput RunSweep(const StageContext& context, const StageOutput& tracked,
-                     const std::vector<Track>& tracks, const std::vector<Track>& recorded,
-                     const std::string& recorded_hash, json* timings) {
-  const BenchConfig& config = *context.config;
+SweepOutput RunSweep(const std::vector<std::unique_ptr<DataSet>>& data,
+                     const std::vector<Track>& recorded, const std::string& recorded_hash,
+                     json* timings) {
+  const BenchConfig& config = data[0]->config;
+  const std::vector<Track>& tracks = data[0]->tracks;
   const RunSpec main_run = MainRun(config);
   std::vector<std::pair<std::string, RunSpec>> runs;  // (figure, spec)
   for (const RunSlot& slot : StudySlots(config))
@@ -265,8 +309,8 @@ SweepOutput RunSweep(const StageContext& context, const StageOutput& tracked,
   }
   int64_t trainings = 0;
   for (const auto& [label, only] : sweep_only)
-    trainings += static_cast<int64_t>(config.RunSeeds(only).size());
-  Progress progress("study runs", trainings, "trainings", context.quiet);
+    trainings += static_cast<int64_t>(config.RunSeeds(only).size() * data.size());
+  Progress progress("study runs", trainings, "trainings", data[0]->context.quiet);
   SweepOutput out;
   out.runs = json::object();
   out.figures = {{"fig4a", json::array()}, {"fig4b", json::array()}, {"fig5a", json::array()}};
@@ -274,11 +318,13 @@ SweepOutput RunSweep(const StageContext& context, const StageOutput& tracked,
     const std::string label = spec.Label();
     if (figure != "main") out.figures[figure].push_back(label);
     if (out.first.count(label)) continue;
-    RunWindows windows = SampleAndWindow(config, tracks, recorded, spec);
-    out.runs[label] =
-        RunWithSeeds(context, tracked, recorded_hash, windows, config.RunSeeds(sweep_only[label]),
-                     &progress, timings, &out.first[label]);
-    if (label == main_run.Label()) out.main_windows = std::move(windows);
+    // every data set with the windows resolved on the first (Fig. 5a: from its mean rates)
+    std::vector<RunWindows> windows;
+    for (const auto& d : data)
+      windows.push_back(SampleAndWindow(d->config, d->tracks, recorded, spec));
+    out.runs[label] = RunWithSeeds(data, recorded_hash, windows, config.RunSeeds(sweep_only[label]),
+                                   &progress, timings, &out.first[label]);
+    if (label == main_run.Label()) out.main_windows = std::move(windows[0]);
   }
   progress.Finish();
   return out;
@@ -322,15 +368,32 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
       {"cache_dir", options.cache_dir.string()}};
   json timings = json::object();
 
-  // 1-2. simulate, then emulate + track (or the projected ground truth).
-  const StageOutput simulated = SimulateStage(context);
-  timings["simulate"] = simulated.compute_seconds;
-  results["simulate"] = simulated.summary;
-  const StageOutput tracked = TrackStage(context, simulated);
-  timings["track"] = tracked.compute_seconds;
-  results["track"] = tracked.summary;
-  const std::vector<TrackedThrow> tracked_throws = LoadTracks(tracked, config.dataset.throws);
-  const std::vector<Track> tracks = TracksOf(tracked_throws);
+  // 1-2. per data set: simulate, then emulate + track (or the projected ground truth).
+  std::vector<std::unique_ptr<DataSet>> data;
+  json datasets = json::array();
+  for (uint64_t seed : config.dataset.AllSeeds()) {
+    auto d = std::make_unique<DataSet>();
+    d->config = config.ForDatasetSeed(seed);
+    d->context = context;
+    d->context.config = &d->config;
+    const std::string suffix = data.empty() ? "" : "/data" + std::to_string(seed);
+    d->simulated = SimulateStage(d->context);
+    timings["simulate" + suffix] = d->simulated.compute_seconds;
+    d->tracked = TrackStage(d->context, d->simulated);
+    timings["track" + suffix] = d->tracked.compute_seconds;
+    d->throws = LoadTracks(d->tracked, config.dataset.throws);
+    d->tracks = TracksOf(d->throws);
+    datasets.push_back(
+        {{"seed", seed}, {"simulate", d->simulated.summary}, {"track", d->tracked.summary}});
+    data.push_back(std::move(d));
+  }
+  results["simulate"] = data[0]->simulated.summary;
+  results["track"] = data[0]->tracked.summary;
+  if (data.size() > 1) results["datasets"] = datasets;
+  const StageContext& first_context = data[0]->context;
+  const StageOutput& tracked = data[0]->tracked;
+  const std::vector<TrackedThrow>& tracked_throws = data[0]->throws;
+  const std::vector<Track>& tracks = data[0]->tracks;
 
   std::vector<Track> recorded;
   std::string recorded_hash = "none";
@@ -343,7 +406,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
 
   // The runs: the main one, the window sweeps of Fig. 4 and the strategy sweep of Fig. 5a.
   const RunSpec main_run = MainRun(config);
-  SweepOutput sweep = RunSweep(context, tracked, tracks, recorded, recorded_hash, &timings);
+  SweepOutput sweep = RunSweep(data, recorded, recorded_hash, &timings);
   const json& run_results = sweep.runs;
   std::map<std::string, StageOutput>& done = sweep.first;
   const RunWindows& main_windows = sweep.main_windows;
@@ -354,9 +417,9 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   // The paper's comparisons as paired tests over the same test throws.
   json comparisons = SyntheticComparisons(config, tracks, run_results);
   if (!recorded.empty()) {
-    results["sim_to_real"] = SimToReal(context, done.at(main_run.Label()), recorded_hash,
+    results["sim_to_real"] = SimToReal(first_context, done.at(main_run.Label()), recorded_hash,
                                        main_windows, &timings, &comparisons);
-    results["recorded_fig5a"] = RecordedSweep(context, recorded, recorded_hash, &timings);
+    results["recorded_fig5a"] = RecordedSweep(first_context, recorded, recorded_hash, &timings);
     CompareSpatialFixed("recorded Fig. 5a (k-fold)",
                         Fig5aLabel(config, "spatial", config.windows.sweep_d_px, recorded),
                         Fig5aLabel(config, "fixed", 5, recorded), results["recorded_fig5a"], config,
@@ -364,7 +427,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   }
   results["comparisons"] = comparisons;
   if (config.endpoint.enabled)
-    results["endpoint"] = EndPointStudy(context, tracked, tracked_throws, recorded_hash,
+    results["endpoint"] = EndPointStudy(first_context, tracked, tracked_throws, recorded_hash,
                                         main_windows, done.at(main_run.Label()), &timings);
 
   double compute = 0;

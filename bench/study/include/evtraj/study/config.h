@@ -20,12 +20,21 @@ struct DatasetConfig {
   int throws = 250;
   // Global seed of the throws (per-throw seeds derive from it).
   uint64_t seed = 1;
+  // Dataset seeds: the study simulates, emulates and tracks one data set per seed (other throws,
+  // the same split by index) and trains each run on each of them with every training seed, so
+  // that the spread of a figure includes the data's. Default: [seed]. The first one alone feeds
+  // sim-to-real, the recorded sweep, the end-point section and Fig. 3.
+  std::vector<uint64_t> seeds;
   // Add each throw's x-flipped copy (250 -> 500 trajectories).
   bool flips = true;
   // Worker threads for simulate, emulate and track.
   int threads = 2;
 
   int trajectories() const { return flips ? 2 * throws : throws; }
+  // `seeds`, or [seed] when none were given.
+  std::vector<uint64_t> AllSeeds() const {
+    return seeds.empty() ? std::vector<uint64_t>{seed} : seeds;
+  }
 };
 
 // The split by trajectory. Given as counts (of trajectories, flips included; the paper's
@@ -178,6 +187,9 @@ struct BenchConfig {
   RecordedConfig recorded;
   StatisticsConfig statistics;
   EndPointConfig endpoint;
+
+  // This config with dataset.seed = `seed` (and no dataset.seeds): one data set's stages.
+  BenchConfig ForDatasetSeed(uint64_t seed) const;
 
   // The training seeds of a run: all of training.seeds, or the first windows.sweep_seeds of them
   // for a run that only Fig. 4's window sweeps use.
