@@ -86,6 +86,7 @@ add_library(evtraj_study_driver
   study/src/online_replay.cc
   study/src/endpoint_stages.cc
   study/src/endpoint_report.cc
+  study/src/fidelity_diagnosis.cc
 )
 add_library(evtraj::study_driver ALIAS evtraj_study_driver)
 target_include_directories(evtraj_study_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study/include)

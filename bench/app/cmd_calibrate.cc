@@ -16,6 +16,7 @@
 #include "evtraj/core/util/error.h"
 #include "evtraj/scene/scene.h"
 #include "evtraj/sim/dataset.h"
+#include "evtraj/study/fidelity_diagnosis.h"
 
 namespace evtraj::app {
 
@@ -105,6 +106,10 @@ void PrintFidelity(const nlohmann::json& table) {
     std::printf("| %s | %s | %s | %.3g |\n", name.c_str(), cell(r["synthetic"]).c_str(),
                 cell(r["recorded"]).c_str(), r["ks_p"].get<double>());
   }
+  for (const nlohmann::json& r : table["rows"])
+    if (r.contains("diagnosis"))
+      std::printf("\n%s: %s\n", r["statistic"].get<std::string>().c_str(),
+                  r["diagnosis"]["text"].get<std::string>().c_str());
 }
 
 void Run(const CalibrateArgs& a) {
@@ -117,8 +122,9 @@ void Run(const CalibrateArgs& a) {
 
   if (!a.compare_tracks_dir.empty()) {
     // the study report's fidelity table: tracker output vs the (selected) recorded throws
-    const nlohmann::json table =
-        FidelityTableJson(ReadTrackDir(a.compare_tracks_dir), tracks, a.compare_d_px);
+    const std::vector<Track> synthetic = ReadTrackDir(a.compare_tracks_dir);
+    nlohmann::json table = FidelityTableJson(synthetic, tracks, a.compare_d_px);
+    study::AddFidelityDiagnosis(synthetic, tracks, &table);
     if (!a.report_path.empty()) WriteFileAtomic(a.report_path, table.dump(2) + "\n");
     PrintFidelity(table);
     return;

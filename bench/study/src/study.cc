@@ -27,6 +27,7 @@
 #include "evtraj/core/util/progress.h"
 #include "evtraj/core/util/quantile.h"
 #include "evtraj/study/code_hash.h"
+#include "evtraj/study/fidelity_diagnosis.h"
 #include "report.h"
 #include "stages.h"
 
@@ -268,8 +269,11 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   json shapes = {{"synthetic", ShapeStatsToJson(tracks)}};
   if (!recorded.empty()) shapes["recorded"] = ShapeStatsToJson(recorded);
   results["sim_vs_recorded"] = shapes;
-  if (!recorded.empty())
+  if (!recorded.empty()) {
     results["fidelity"] = FidelityTableJson(tracks, recorded, config.windows.sweep_d_px);
+    // beside each failing row, which effect the data point at (fidelity_diagnosis.h)
+    AddFidelityDiagnosis(tracks, recorded, &results["fidelity"]);
+  }
 
   // The runs: the main one, the window sweeps of Fig. 4 and the strategy sweep of Fig. 5a.
   const RunSpec main_run = MainRun(config);
