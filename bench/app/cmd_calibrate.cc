@@ -192,14 +192,14 @@ void Run(const CalibrateArgs& a) {
       "calibrate: %d/%zu throws fitted; reconstruction RMSE median %.3f px, p90 %.3f px\n"
       "  camera: eye z %+.4f m, pitch %+.3f deg, roll %+.3f deg, focal x %.4f\n"
       "  restitution %.3f ± %.3f (%lld bounces), tangential loss %.3f ± %.3f\n"
-      "  gravity as seen %.0f ± %.0f px/s^2; bounces in track %d..%d\n"
+      "  gravity as seen %.0f ± %.0f px/s^2; bounces in track %d..%d; tracker window %.2f ms\n"
       "  wrote %s%s%s\n",
       result.fitted_throws, result.throws.size(), result.median_rmse_px, result.p90_rmse_px,
       cam["eye_z_m"].get<double>(), cam["pitch_deg"].get<double>(), cam["roll_deg"].get<double>(),
       cam["fx_ratio"].get<double>(), dist.restitution.mean, dist.restitution.stddev,
       static_cast<long long>(dist.restitution.count), dist.tangential_loss.mean,
       dist.tangential_loss.stddev, dist.gravity_pxps2.mean, dist.gravity_pxps2.stddev,
-      dist.min_bounces, dist.max_bounces, a.out_path.string().c_str(),
+      dist.min_bounces, dist.max_bounces, result.tracker_window_ms, a.out_path.string().c_str(),
       a.report_path.empty() ? "" : " and ", a.report_path.string().c_str());
 }
 }  // namespace
@@ -245,6 +245,23 @@ void AddCalibrateCommand(CLI::App& app) {
       "--independent-throws", [a](int64_t) { a->options.write_fitted_throws = false; },
       "write only independent ranges of the throw state and bounce distributions, not the "
       "fitted throws (their joint distribution)");
+  cmd->add_flag("--fit-tracker-window", a->options.fit_tracker_window,
+                "fit one centre-of-mass tracker window shared by all throws: the model point is "
+                "the mean of the ball over the trailing window the tracker's event queue spans, "
+                "which rounds the bounces as the tracker does");
+  cmd->add_option("--tracker-window-ms", a->options.tracker_window_ms,
+                  "the tracker window held (or, with --fit-tracker-window, the start of its fit), "
+                  "ms; 0 = the plain projection")
+      ->capture_default_str();
+  cmd->add_flag("--fit-entry-hook", a->options.fit_entry_hook,
+                "fit each throw's tracker acquisition hook: an image offset decaying as "
+                "exp(-t / --hook-tau-ms) from the first fitted point");
+  cmd->add_option("--hook-tau-ms", a->options.hook_tau_ms,
+                  "decay time of the acquisition hook, ms")
+      ->capture_default_str();
+  cmd->add_flag("--fit-principal-point", a->options.fit_principal_point,
+                "also fit the principal point (cx, cy) and the tangential distortion (p1, p2), "
+                "written to the scene's camera");
   cmd->add_flag(
       "--fixed-camera", [a](int64_t) { a->options.fit_camera = false; },
       "keep the scene's camera (fit throws only)");

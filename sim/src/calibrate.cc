@@ -28,20 +28,54 @@ struct Obs {
   double t_s, u_px, v_px;
 };
 
+// The tracker's part of the model, beside the ball's (CalibrationOptions): its window, shared by
+// all throws (bounce_model.h TrackedPoint), and per throw the offset of its acquisition hook,
+// decaying as exp(-t / hook_tau_s) from the first fitted point.
+struct TrackerModel {
+  bool windowed = false;
+  bool hooked = false;
+  double hook_tau_s = 0.03;
+};
+
+// One observation's image residual (track - model), px. Parameter blocks: the throw (q), the
+// camera, the tracker window (1, s) and the throw's hook offset (2, px); the last two only
+// count when the tracker model uses them (they are held constant otherwise).
 struct PointResidual {
-  PointResidual(const Obs& o, const ModelConstants* c) : obs(o), constants(c) {}
+  PointResidual(const Obs& o, const ModelConstants* c, const TrackerModel* m)
+      : obs(o), constants(c), tracker(m) {}
   template <typename T>
-  bool operator()(const T* q, const T* cam, T* r) const {
-    const Eigen::Matrix<T, 3, 1> p = BallPosition(q, *constants, obs.t_s);
+  bool operator()(const T* q, const T* cam, const T* window_s, const T* hook_px, T* r) const {
     T u, v;
-    if (!ProjectPoint(cam, *constants, p, &u, &v)) return false;
+    if (tracker->windowed) {
+      if (!TrackedPoint(q, cam, window_s[0], *constants, obs.t_s, &u, &v)) return false;
+    } else if (!ProjectPoint(cam, *constants, BallPosition(q, *constants, obs.t_s), &u, &v)) {
+      return false;
+    }
+    if (tracker->hooked) {
+      const T decay(std::exp(-obs.t_s / tracker->hook_tau_s));
+      u += hook_px[0] * decay;
+      v += hook_px[1] * decay;
+    }
     r[0] = u - T(obs.u_px);
     r[1] = v - T(obs.v_px);
     return true;
   }
   Obs obs;
   const ModelConstants* constants;
+  const TrackerModel* tracker;
 };
+
+// The tracker parameters of one throw's residuals: the shared window and the throw's hook.
+struct TrackerParams {
+  double* window_s;
+  double* hook_px;
+};
+
+// Residual of one observation for plain doubles.
+bool ModelResidual(const Obs& o, const ModelConstants& c, const TrackerModel& m, const double* q,
+                   const double* cam, double window_s, const double* hook_px, double* e) {
+  return PointResidual(o, &c, &m)(q, cam, &window_s, hook_px, e);
+}
 
 // Weak prior holding bounce coefficients that no data constrains (bounces after the track).
 struct BouncePrior {
@@ -114,7 +148,8 @@ std::vector<size_t> DetectBounces(const std::vector<Obs>& obs) {
 Eigen::Vector3d PixelRay(const std::array<double, kCameraParams>& cam, const ModelConstants& c,
                          double u, double v) {
   // (distortion ignored: an initial guess)
-  const Eigen::Vector3d d((u - c.cx_px) / cam[6], (v - c.cy_px) / (cam[6] * c.fy_over_fx), 1.0);
+  (void)c;
+  const Eigen::Vector3d d((u - cam[11]) / cam[6], (v - cam[12]) / (cam[6] * c.fy_over_fx), 1.0);
   return CameraRotation(cam.data()) * d;
 }
 
@@ -192,13 +227,13 @@ std::array<double, kThrowParams> InitialThrow(const std::vector<Obs>& obs,
 }
 
 void AddThrow(ceres::Problem* problem, const std::vector<Obs>& obs, const ModelConstants* c,
-              double huber_px, double* q, double* cam) {
+              const TrackerModel* m, double huber_px, double* q, double* cam, TrackerParams t) {
   for (const Obs& o : obs) {
-    auto* cost = new ceres::AutoDiffCostFunction<PointResidual, 2, kThrowParams, kCameraParams>(
-        new PointResidual(o, c));
-    problem->AddResidualBlock(cost, new ceres::HuberLoss(huber_px), q, cam);
-  }
-  problem->AddResidualBlock(
+    auto* cost =
+        new ceres::AutoDiffCostFunction<PointResidual, 2, kThrowParams, kCameraParams, 1, 2>(
+            new PointResidual(o, c, m));
+    problem->AddResidualBlock(cost, new ceres::HuberLoss(huber_px), q, cam, t.window_s, t.hook_px);
+  }  problem->AddResidualBlock(
       new ceres::AutoDiffCostFunction<BouncePrior, 2 * kModelBounces, kThrowParams>(
           new BouncePrior),
       nullptr, q);
@@ -216,19 +251,32 @@ void AddThrow(ceres::Problem* problem, const std::vector<Obs>& obs, const ModelC
 }
 
 // Plain (non-robust) reconstruction errors of a throw.
-void Errors(const std::vector<Obs>& obs, const ModelConstants& c, const double* q,
-            const double* cam, double* rmse, double* max_error) {
+void Errors(const std::vector<Obs>& obs, const ModelConstants& c, const TrackerModel& m,
+            const double* q, const double* cam, double window_s, const double* hook_px,
+            double* rmse, double* max_error) {
   double sum = 0, worst = 0;
   for (const Obs& o : obs) {
-    PointResidual r(o, &c);
     double e[2];
-    if (!r(q, cam, e)) e[0] = e[1] = 1e3;
+    if (!ModelResidual(o, c, m, q, cam, window_s, hook_px, e)) e[0] = e[1] = 1e3;
     const double d2 = e[0] * e[0] + e[1] * e[1];
     sum += d2;
     worst = std::max(worst, std::sqrt(d2));
   }
   *rmse = obs.empty() ? 0 : std::sqrt(sum / static_cast<double>(obs.size()));
   *max_error = worst;
+}
+
+// A throw's hook offset is fitted (within ±kMaxHookPx) when modelled, else held at 0.
+constexpr double kMaxHookPx = 40.0;
+void FreeHook(ceres::Problem* problem, const TrackerModel& m, double* hook_px) {
+  if (!m.hooked) {
+    problem->SetParameterBlockConstant(hook_px);
+    return;
+  }
+  for (int i = 0; i < 2; ++i) {
+    problem->SetParameterLowerBound(hook_px, i, -kMaxHookPx);
+    problem->SetParameterUpperBound(hook_px, i, kMaxHookPx);
+  }
 }
 
 ceres::Solver::Options SolverOptions(int max_iterations, bool schur) {
@@ -242,17 +290,20 @@ ceres::Solver::Options SolverOptions(int max_iterations, bool schur) {
   return o;
 }
 
-// Fits one throw with the camera fixed; returns the plain RMSE.
-double FitThrow(const std::vector<Obs>& obs, const ModelConstants& c,
-                std::array<double, kCameraParams>* cam, const CalibrationOptions& options,
-                std::array<double, kThrowParams>* q) {
+// Fits one throw (and its hook, if modelled) with the camera and the tracker window fixed;
+// returns the plain RMSE.
+double FitThrow(const std::vector<Obs>& obs, const ModelConstants& c, const TrackerModel& m,
+                std::array<double, kCameraParams>* cam, TrackerParams t,
+                const CalibrationOptions& options, std::array<double, kThrowParams>* q) {
   ceres::Problem problem;
-  AddThrow(&problem, obs, &c, options.huber_px, q->data(), cam->data());
+  AddThrow(&problem, obs, &c, &m, options.huber_px, q->data(), cam->data(), t);
   problem.SetParameterBlockConstant(cam->data());
+  problem.SetParameterBlockConstant(t.window_s);
+  FreeHook(&problem, m, t.hook_px);
   ceres::Solver::Summary summary;
   ceres::Solve(SolverOptions(options.max_iterations, false), &problem, &summary);
   double rmse, worst;
-  Errors(obs, c, q->data(), cam->data(), &rmse, &worst);
+  Errors(obs, c, m, q->data(), cam->data(), *t.window_s, t.hook_px, &rmse, &worst);
   return rmse;
 }
 
@@ -267,6 +318,8 @@ void CalibrationOptions::Validate() const {
   EVTRAJ_CHECK(eye_prior_sigma_m > 0 && angle_prior_sigma_deg > 0 && focal_prior_sigma_frac > 0,
                "calibrate: the camera prior sigmas (eye_prior_sigma_m, angle_prior_sigma_deg, "
                "focal_prior_sigma_frac) must be > 0");
+  EVTRAJ_CHECK(principal_point_prior_sigma_px > 0 && tangential_prior_sigma > 0,
+               "calibrate: principal_point_prior_sigma_px and tangential_prior_sigma must be > 0");
   EVTRAJ_CHECK(min_points >= 8, "calibrate: min_points = ", min_points, ", expected >= 8");
   EVTRAJ_CHECK(rounds >= 1 && rounds <= 100, "calibrate: rounds = ", rounds, ", expected 1..100");
   EVTRAJ_CHECK(max_iterations >= 1, "calibrate: max_iterations = ", max_iterations,
@@ -275,6 +328,11 @@ void CalibrationOptions::Validate() const {
                "calibrate: restarts must be >= 0 and restart_above_px > 0");
   EVTRAJ_CHECK(min_points_after_bounce >= 1 && min_time_after_bounce_s >= 0,
                "calibrate: min_points_after_bounce must be >= 1, min_time_after_bounce_s >= 0");
+  EVTRAJ_CHECK(tracker_window_ms >= 0 && tracker_window_ms <= kMaxTrackerWindowMs,
+               "calibrate: tracker_window_ms = ", tracker_window_ms, ", expected 0..",
+               kMaxTrackerWindowMs, " ms");
+  EVTRAJ_CHECK(hook_tau_ms > 0 && hook_tau_ms <= 1000, "calibrate: hook_tau_ms = ", hook_tau_ms,
+               ", expected in (0, 1000] ms");
   EVTRAJ_CHECK(max_rmse_for_distributions_px > 0,
                "calibrate: max_rmse_for_distributions_px = ", max_rmse_for_distributions_px,
                ", expected > 0 px");
@@ -307,7 +365,11 @@ std::array<double, kCameraParams> CameraParamsFromScene(const scene::CameraModel
           camera.roll_rad,
           camera.fx_px,
           camera.distortion[0],
-          camera.distortion[1]};
+          camera.distortion[1],
+          camera.distortion[2],
+          camera.distortion[3],
+          camera.cx_px,
+          camera.cy_px};
 }
 
 CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Track>& tracks,
@@ -344,6 +406,14 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     f.params = InitialThrow(obs[i], cam, c, plane_y, 0);
   }
 
+  // the tracker's part of the model: the shared window, used when fitted or given, and the
+  // per-throw hooks
+  TrackerModel tracker;
+  tracker.windowed = options.fit_tracker_window || options.tracker_window_ms > 0;
+  tracker.hooked = options.fit_entry_hook;
+  tracker.hook_tau_s = options.hook_tau_ms * 1e-3;
+  double window_s = options.tracker_window_ms * 1e-3;
+
   Rng rng(options.seed);
   for (int round = 0; round < options.rounds; ++round) {
     Progress progress("calibrate: round " + std::to_string(round + 1) + "/" +
@@ -353,15 +423,19 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
       ThrowFit& f = result.throws[i];
       if (f.fitted) {
         if (round > 0) f.params = InitialThrow(obs[i], cam, c, plane_y, 0);
-        double best = FitThrow(obs[i], c, &cam, options, &f.params);
+        if (round > 0) f.hook_px = {0, 0};
+        double best = FitThrow(obs[i], c, tracker, &cam, {&window_s, f.hook_px.data()}, options,
+                               &f.params);
         // restarts from other depths (a monocular fit can settle on the wrong one)
         for (int r = 0; r < options.restarts && best > options.restart_above_px; ++r) {
           std::array<double, kThrowParams> q =
               InitialThrow(obs[i], cam, c, plane_y, rng.Uniform(-0.15, 0.15));
           for (int k = 0; k < kModelBounces; ++k) q[6 + k] = rng.Uniform(0.6, 1.0);
-          const double rmse = FitThrow(obs[i], c, &cam, options, &q);
+          std::array<double, 2> hook{0, 0};
+          const double rmse =
+              FitThrow(obs[i], c, tracker, &cam, {&window_s, hook.data()}, options, &q);
           ++f.restarts;
-          if (rmse < best) best = rmse, f.params = q;
+          if (rmse < best) best = rmse, f.params = q, f.hook_px = hook;
         }
       }
       progress.Advance();
@@ -372,11 +446,19 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     // joint fit: every throw and the camera
     ceres::Problem problem;
     for (size_t i = 0; i < n; ++i) {
-      if (result.throws[i].fitted)
-        AddThrow(&problem, obs[i], &c, options.huber_px, result.throws[i].params.data(),
-                 cam.data());
+      ThrowFit& f = result.throws[i];
+      if (!f.fitted) continue;
+      AddThrow(&problem, obs[i], &c, &tracker, options.huber_px, f.params.data(), cam.data(),
+               {&window_s, f.hook_px.data()});
+      FreeHook(&problem, tracker, f.hook_px.data());
     }
     if (problem.NumResidualBlocks() == 0) break;
+    if (options.fit_tracker_window) {
+      problem.SetParameterLowerBound(&window_s, 0, 0.0);
+      problem.SetParameterUpperBound(&window_s, 0, kMaxTrackerWindowMs * 1e-3);
+    } else {
+      problem.SetParameterBlockConstant(&window_s);
+    }
     CameraPrior prior;
     prior.c0 = result.camera_initial;
     prior.sigma = {1,
@@ -387,32 +469,40 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
                    options.angle_prior_sigma_deg * kDeg,
                    options.focal_prior_sigma_frac * result.camera_initial[6],
                    options.distortion_prior_sigma,
-                   options.distortion_prior_sigma};
+                   options.distortion_prior_sigma,
+                   options.tangential_prior_sigma,
+                   options.tangential_prior_sigma,
+                   options.principal_point_prior_sigma_px,
+                   options.principal_point_prior_sigma_px};
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<CameraPrior, kCameraParams, kCameraParams>(
             new CameraPrior(prior)),
         nullptr, cam.data());
     // x, y and yaw are gauge freedoms of the unbounded table plane
-    problem.SetManifold(cam.data(), new ceres::SubsetManifold(kCameraParams, {0, 1, 3}));
+    std::vector<int> fixed = {0, 1, 3};
+    if (!options.fit_principal_point) fixed.insert(fixed.end(), {9, 10, 11, 12});
+    problem.SetManifold(cam.data(), new ceres::SubsetManifold(kCameraParams, fixed));
     ceres::Solver::Summary summary;
     ceres::Solve(SolverOptions(options.max_iterations, true), &problem, &summary);
     if (!options.quiet) {
       std::fprintf(stderr,
                    "calibrate: round %d/%d joint fit: cost %.6g -> %.6g in %d iterations; eye z "
-                   "%.4f m, pitch %.3f deg, roll %.3f deg, fx %.2f px\n",
+                   "%.4f m, pitch %.3f deg, roll %.3f deg, fx %.2f px, tracker window %.2f ms\n",
                    round + 1, options.rounds, summary.initial_cost, summary.final_cost,
                    static_cast<int>(summary.iterations.size()), cam[2], cam[4] / kDeg,
-                   cam[5] / kDeg, cam[6]);
+                   cam[5] / kDeg, cam[6], 1e3 * window_s);
     }
   }
   result.camera_fitted = cam;
+  result.tracker_window_ms = 1e3 * window_s;
 
   // final figures
   std::vector<double> rmses;
   for (size_t i = 0; i < n; ++i) {
     ThrowFit& f = result.throws[i];
     if (!f.fitted) continue;
-    Errors(obs[i], c, f.params.data(), cam.data(), &f.rmse_px, &f.max_error_px);
+    Errors(obs[i], c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(),
+           &f.rmse_px, &f.max_error_px);
     rmses.push_back(f.rmse_px);
     const double t_end = obs[i].back().t_s;
     int before_end = 0;
@@ -455,7 +545,9 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     if (!f.fitted) continue;
     for (const Obs& o : obs[i]) {
       double e[2];
-      if (!PointResidual(o, &c)(f.params.data(), cam.data(), e)) continue;
+      if (!ModelResidual(o, c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(),
+                         e))
+        continue;
       bool near = false;
       for (double tb : f.bounce_times_s) near = near || std::abs(o.t_s - tb) <= 0.02;
       Sum& s = parts[near ? 0 : (o.t_s <= 0.05 ? 1 : 2)];
@@ -569,7 +661,11 @@ nlohmann::ordered_json CameraJson(const std::array<double, kCameraParams>& c) {
           {"roll_deg", c[5] / kDeg},
           {"fx_px", c[6]},
           {"k1", c[7]},
-          {"k2", c[8]}};
+          {"k2", c[8]},
+          {"p1", c[9]},
+          {"p2", c[10]},
+          {"cx_px", c[11]},
+          {"cy_px", c[12]}};
 }
 
 double Round(double x, double unit) { return std::round(x / unit) * unit; }
@@ -605,6 +701,10 @@ std::string CalibratedSceneJson(const std::string& scene_json, const std::string
   if (!jc.contains("distortion")) jc["distortion"] = {0.0, 0.0, 0.0, 0.0, 0.0};
   jc["distortion"][0] = Round(cam[7], 1e-5);
   jc["distortion"][1] = Round(cam[8], 1e-5);
+  jc["distortion"][2] = Round(cam[9], 1e-6);
+  jc["distortion"][3] = Round(cam[10], 1e-6);
+  jc["cx_px"] = Round(cam[11], 1e-3);
+  jc["cy_px"] = Round(cam[12], 1e-3);
 
   auto& jt = j["throw_distribution"];
   const double spread = std::sqrt(3.0);
@@ -668,12 +768,18 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
                   {"focal_prior_sigma_frac", options.focal_prior_sigma_frac},
                   {"fit_camera", options.fit_camera},
                   {"rounds", options.rounds},
+                  {"fit_tracker_window", options.fit_tracker_window},
+                  {"tracker_window_ms", options.tracker_window_ms},
+                  {"fit_entry_hook", options.fit_entry_hook},
+                  {"fit_principal_point", options.fit_principal_point},
+                  {"hook_tau_ms", options.hook_tau_ms},
                   {"seed", options.seed},
                   {"max_rmse_for_distributions_px", options.max_rmse_for_distributions_px}};
   j["model"] = {{"gravity_mps2", result.constants.gravity_mps2},
                 {"contact_z_m", result.constants.contact_z_m},
                 {"bounces_per_throw", kModelBounces},
-                {"drag", "none"}};
+                {"drag", "none"},
+                {"tracker_window_ms", result.tracker_window_ms}};
   nlohmann::ordered_json cam;
   cam["initial"] = CameraJson(result.camera_initial);
   cam["fitted"] = CameraJson(result.camera_fitted);
@@ -682,7 +788,11 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
                        {"roll_deg", (result.camera_fitted[5] - result.camera_initial[5]) / kDeg},
                        {"fx_ratio", result.camera_fitted[6] / result.camera_initial[6]},
                        {"k1", result.camera_fitted[7] - result.camera_initial[7]},
-                       {"k2", result.camera_fitted[8] - result.camera_initial[8]}};
+                       {"k2", result.camera_fitted[8] - result.camera_initial[8]},
+                       {"p1", result.camera_fitted[9] - result.camera_initial[9]},
+                       {"p2", result.camera_fitted[10] - result.camera_initial[10]},
+                       {"cx_px", result.camera_fitted[11] - result.camera_initial[11]},
+                       {"cy_px", result.camera_fitted[12] - result.camera_initial[12]}};
   cam["fixed"] = "eye x, y and yaw: not observable (unbounded table plane), kept at the scene's";
   j["camera"] = cam;
   auto part = [](const CalibrationResult::ResidualPart& r) {
@@ -742,6 +852,7 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
     t["tangential_loss"] = l;
     t["gravity_seen_pxps2"] = f.gravity_pxps2;
     t["restarts"] = f.restarts;
+    if (options.fit_entry_hook) t["entry_hook_px"] = {f.hook_px[0], f.hook_px[1]};
     list.push_back(t);
   }
   j["throws"] = list;

@@ -43,6 +43,10 @@ TEST(BounceModel, ProjectionMatchesTheSceneCamera) {
   scene::SceneModel s = DefaultScene();
   for (double roll_deg : {0.0, 2.5}) {
     s.camera.roll_rad = roll_deg * kDeg;
+    // off-centre principal point and tangential distortion (fitted with --fit-principal-point)
+    s.camera.cx_px = 151.5 + 2 * roll_deg;
+    s.camera.cy_px = 119.5 - roll_deg;
+    s.camera.distortion = {-0.1, 0.05, 0.002 * roll_deg, -0.001 * roll_deg, 0.0};
     s.camera.T_world_camera =
         scene::LookAt({0.0, -0.85, 1.15}, {0.0, 0.0, 0.85}, s.camera.roll_rad);
     const auto cam = CameraParamsFromScene(s.camera);
@@ -135,6 +139,165 @@ TEST(Calibrate, RecoversKnownParametersFromNoisySyntheticThrows) {
     }
   }
   EXPECT_GE(measured, 12);
+}
+
+// Throws seen by a centre-of-mass tracker whose queue spans 8 ms (the model point averaged over
+// the trailing window, bounce_model.h TrackedPoint), 0.3 px noise, camera off the scene's: the fit
+// with --fit-tracker-window recovers the window with the camera and bounces; without it, the
+// rounded bounces leave a larger residual near the bounces.
+TEST(Calibrate, RecoversTheTrackerWindowFromNoisySyntheticThrows) {
+  const scene::SceneModel s = DefaultScene();
+  const ModelConstants c = ConstantsFromScene(s);
+  auto truth_cam = CameraParamsFromScene(s.camera);
+  truth_cam[2] += 0.02;
+  truth_cam[6] = 252;
+  constexpr double kWindowS = 0.008;
+  Rng rng(31);
+  std::vector<Track> tracks;
+  std::vector<std::string> names;
+  std::vector<std::array<double, kThrowParams>> truths;
+  for (int i = 0; i < 10; ++i) {
+    std::array<double, kThrowParams> q{};
+    q[0] = rng.Uniform(0.5, 0.6), q[1] = rng.Uniform(-0.05, 0.05), q[2] = rng.Uniform(1.0, 1.12);
+    q[3] = rng.Uniform(-2.0, -1.5), q[4] = rng.Uniform(-0.03, 0.03), q[5] = rng.Uniform(-0.8, 0);
+    for (int k = 0; k < kModelBounces; ++k) {
+      q[6 + k] = rng.Uniform(0.75, 0.95);
+      q[6 + kModelBounces + k] = rng.Uniform(0.05, 0.2);
+    }
+    Track t;
+    for (double time = 0; time <= 0.9; time += 0.004) {
+      double u, v;
+      if (!TrackedPoint(q.data(), truth_cam.data(), kWindowS, c, time, &u, &v)) continue;
+      if (u < 0 || u > 303 || v < 0 || v > 239) continue;
+      t.push_back({std::llround(time * 1e6), u + 0.3 * rng.Normal(), v + 0.3 * rng.Normal()});
+    }
+    truths.push_back(q);
+    tracks.push_back(t);
+    names.push_back("windowed_" + std::to_string(i));
+  }
+  CalibrationOptions options;
+  options.quiet = true;
+  const CalibrationResult plain = Calibrate(s, tracks, names, options);
+  options.fit_tracker_window = true;
+  options.tracker_window_ms = 2;  // started away from the truth
+  const CalibrationResult r = Calibrate(s, tracks, names, options);
+  ASSERT_EQ(r.fitted_throws, 10);
+  EXPECT_NEAR(r.tracker_window_ms, 1e3 * kWindowS, 1.0);
+  EXPECT_EQ(plain.tracker_window_ms, 0);
+  EXPECT_LT(r.median_rmse_px, 0.47);
+  EXPECT_LT(r.near_bounce.rmse_px, plain.near_bounce.rmse_px);
+  EXPECT_NEAR(r.camera_fitted[6], 252, 252 * 0.02);
+  EXPECT_NEAR(r.camera_fitted[2], truth_cam[2], 0.01);
+  int measured = 0;
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    const ThrowFit& f = r.throws[i];
+    for (int k = 0; k < f.measured_bounces; ++k, ++measured) {
+      EXPECT_NEAR(f.params[6 + k], truths[i][6 + k], 0.03) << f.name << " e" << k;
+      EXPECT_NEAR(f.params[6 + kModelBounces + k], truths[i][6 + kModelBounces + k], 0.03)
+          << f.name << " loss" << k;
+    }
+  }
+  EXPECT_GE(measured, 10);
+  options.tracker_window_ms = kMaxTrackerWindowMs + 1;
+  EXPECT_THROW(Calibrate(s, tracks, names, options), Error);
+}
+
+// The tracker's acquisition hook as an offset decaying over 30 ms from the first point inside
+// the margin (known amplitudes per throw): --fit-entry-hook recovers each throw's offset and the
+// bounces, and leaves the noise-only residual.
+TEST(Calibrate, RecoversEachThrowsEntryHook) {
+  const scene::SceneModel s = DefaultScene();
+  const ModelConstants c = ConstantsFromScene(s);
+  const auto cam = CameraParamsFromScene(s.camera);
+  Rng rng(41);
+  std::vector<Track> tracks;
+  std::vector<std::string> names;
+  std::vector<std::array<double, 2>> hooks;
+  std::vector<std::array<double, kThrowParams>> truths;
+  for (int i = 0; i < 8; ++i) {
+    std::array<double, kThrowParams> q{};
+    q[0] = rng.Uniform(0.5, 0.6), q[1] = rng.Uniform(-0.05, 0.05), q[2] = rng.Uniform(1.0, 1.12);
+    q[3] = rng.Uniform(-2.0, -1.5), q[4] = 0, q[5] = rng.Uniform(-0.8, 0);
+    for (int k = 0; k < kModelBounces; ++k) q[6 + k] = 0.88, q[6 + kModelBounces + k] = 0.15;
+    Track t = AnalyticTrack(q, cam, c, 0.9, 0.2, rng);
+    const std::array<double, 2> hook = {rng.Uniform(-15, -5), rng.Uniform(-6, 6)};
+    size_t first = 0;
+    while (first < t.size() && t[first].u_px > 304 - 0.5 - 12) ++first;  // as ToObs
+    for (size_t j = first; j < t.size(); ++j) {
+      const double decay = std::exp(-(t[j].t_us - t[first].t_us) / 30'000.0);
+      t[j].u_px += hook[0] * decay;
+      t[j].v_px += hook[1] * decay;
+    }
+    hooks.push_back(hook);
+    truths.push_back(q);
+    tracks.push_back(t);
+    names.push_back("hooked_" + std::to_string(i));
+  }
+  CalibrationOptions options;
+  options.quiet = true;
+  options.fit_camera = false;
+  const CalibrationResult plain = Calibrate(s, tracks, names, options);
+  options.fit_entry_hook = true;
+  const CalibrationResult r = Calibrate(s, tracks, names, options);
+  ASSERT_EQ(r.fitted_throws, 8);
+  EXPECT_LT(r.median_rmse_px, 0.32);  // the noise alone: 0.2 * sqrt(2) = 0.28 px
+  EXPECT_LT(r.entry.rmse_px, 0.5 * plain.entry.rmse_px);
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    const ThrowFit& f = r.throws[i];
+    EXPECT_NEAR(f.hook_px[0], hooks[i][0], 1.0) << f.name;
+    EXPECT_NEAR(f.hook_px[1], hooks[i][1], 1.0) << f.name;
+    for (int k = 0; k < f.measured_bounces; ++k)
+      EXPECT_NEAR(f.params[6 + k], 0.88, 0.02) << f.name << " e" << k;
+  }
+  options.hook_tau_ms = 0;
+  EXPECT_THROW(Calibrate(s, tracks, names, options), Error);
+}
+
+// A camera whose principal point is off the image centre, with tangential distortion: the fit
+// with --fit-principal-point recovers it (without, the pitch and focal length absorb part of it
+// and the residual stays larger).
+TEST(Calibrate, RecoversThePrincipalPointFromNoisySyntheticThrows) {
+  const scene::SceneModel s = DefaultScene();
+  const ModelConstants c = ConstantsFromScene(s);
+  auto truth_cam = CameraParamsFromScene(s.camera);
+  truth_cam[6] = 252;
+  truth_cam[7] = -0.12;
+  truth_cam[9] = 0.004;   // p1
+  truth_cam[10] = -0.003; // p2
+  truth_cam[11] = 157.0;  // cx, 5.5 px right of the centre
+  truth_cam[12] = 115.0;  // cy, 4.5 px up
+  Rng rng(51);
+  std::vector<Track> tracks;
+  std::vector<std::string> names;
+  for (int i = 0; i < 14; ++i) {
+    std::array<double, kThrowParams> q{};
+    q[0] = rng.Uniform(0.5, 0.6), q[1] = rng.Uniform(-0.1, 0.1), q[2] = rng.Uniform(1.0, 1.15);
+    q[3] = rng.Uniform(-2.0, -1.5), q[4] = rng.Uniform(-0.05, 0.05), q[5] = rng.Uniform(-0.8, 0);
+    for (int k = 0; k < kModelBounces; ++k) {
+      q[6 + k] = rng.Uniform(0.75, 0.95);
+      q[6 + kModelBounces + k] = rng.Uniform(0.05, 0.2);
+    }
+    tracks.push_back(AnalyticTrack(q, truth_cam, c, 0.9, 0.3, rng));
+    names.push_back("synthetic_" + std::to_string(i));
+  }
+  CalibrationOptions options;
+  options.quiet = true;
+  const CalibrationResult plain = Calibrate(s, tracks, names, options);
+  options.fit_principal_point = true;
+  const CalibrationResult r = Calibrate(s, tracks, names, options);
+  ASSERT_EQ(r.fitted_throws, 14);
+  EXPECT_LT(r.median_rmse_px, 0.47);
+  EXPECT_LT(r.median_rmse_px, plain.median_rmse_px);
+  EXPECT_NEAR(r.camera_fitted[11], truth_cam[11], 1.5);
+  // cy trades off with the pitch (both move the image vertically), only the lens and the
+  // table's perspective separate them
+  EXPECT_NEAR(r.camera_fitted[12], truth_cam[12], 4.0);
+  EXPECT_LT(std::abs(r.camera_fitted[12] - truth_cam[12]), std::abs(plain.camera_fitted[12] - truth_cam[12]));
+  EXPECT_NEAR(r.camera_fitted[6], 252, 252 * 0.02);
+  EXPECT_NEAR(r.camera_fitted[7], truth_cam[7], 0.04);
+  // without the flag they are held at the scene's
+  EXPECT_EQ(plain.camera_fitted[11], s.camera.cx_px);
+  EXPECT_EQ(plain.camera_fitted[10], s.camera.distortion[3]);
 }
 
 TEST(Calibrate, EntrySkipLeavesTheTrackersAcquisitionHookOut) {

@@ -400,20 +400,29 @@ json DiagnoseGravity(const Sets& s, const FidelityDiagnosisOptions& o) {
     };
   };
   json evidence = json::object();
-  std::vector<std::string> failing, hooks;
-  DiagnosisQuantity between_g, between_u;
+  std::vector<std::string> hooks;
+  struct Kind {
+    const char* name;
+    DiagnosisQuantity g, u;
+  };
+  std::vector<Kind> kinds;
   uint64_t seed = o.seed + 31;
   for (const char* kind : {"entry", "between", "exit", "whole"}) {
-    const DiagnosisQuantity g = Compare(s, per_arc(kind, &ArcMeasure::gravity_pxps2), o, seed++);
-    const DiagnosisQuantity u = Compare(s, per_arc(kind, &ArcMeasure::u_accel_pxps2), o, seed++);
-    evidence[std::string(kind) + "_gravity"] = QuantityJson(g, "px/s^2");
-    evidence[std::string(kind) + "_u_accel"] = QuantityJson(u, "px/s^2");
-    if (std::string(kind) == "between") between_g = g, between_u = u;
-    if (Differs(g, o.alpha)) failing.push_back(kind);
-    if (std::string(kind) != "between" && Differs(g, o.alpha) && Differs(u, o.alpha))
-      hooks.push_back(std::string(kind) + " arcs: " + Clause("gravity", g, "px/s^2", 0) +
-                      " with " + Clause("u''", u, "px/s^2", 0));
+    Kind k{kind, Compare(s, per_arc(kind, &ArcMeasure::gravity_pxps2), o, seed),
+           Compare(s, per_arc(kind, &ArcMeasure::u_accel_pxps2), o, seed + 1)};
+    seed += 2;
+    evidence[std::string(kind) + "_gravity"] = QuantityJson(k.g, "px/s^2");
+    evidence[std::string(kind) + "_u_accel"] = QuantityJson(k.u, "px/s^2");
+    kinds.push_back(k);
   }
+  const DiagnosisQuantity between_g = kinds[1].g, between_u = kinds[1].u;
+  const bool between_seen = between_u.n_synthetic > 0 && between_u.n_recorded > 0;
+  // a hook: the arcs at the border bend (gravity and u'' differ) while complete arcs' u'' does not
+  for (const Kind& k : {kinds[0], kinds[2]})
+    if (Differs(k.g, o.alpha) && Differs(k.u, o.alpha) &&
+        !(between_seen && Differs(between_u, o.alpha)))
+      hooks.push_back(std::string(k.name) + " arcs: " + Clause("gravity", k.g, "px/s^2", 0) +
+                      " with " + Clause("u''", k.u, "px/s^2", 0));
   std::string text;
   if (!hooks.empty()) {
     text = "the tracker at the image border: ";
@@ -430,7 +439,7 @@ json DiagnoseGravity(const Sets& s, const FidelityDiagnosisOptions& o) {
             ": image-plane gravity of free flight (depth of the throws / focal length)";
   else if (between_g.n_synthetic > 0 && between_g.n_recorded > 0)
     text += (text.empty() ? "" : "; ") + between + " (agree)";
-  if (between_u.n_synthetic > 0 && between_u.n_recorded > 0)
+  if (between_seen)
     text += "; horizontal deceleration of complete arcs " + F(between_u.synthetic, 0) + " vs " +
             F(between_u.recorded, 0) + " px/s^2, " + F(-between_u.difference, 0) + " [" +
             F(-between_u.ci_high, 0) + ", " + F(-between_u.ci_low, 0) + "] more in the recorded (" +

@@ -37,14 +37,16 @@ inline constexpr int kModelBounces = 4;
 // Per-throw parameters: position (3, m) and velocity (3, m/s) at t = 0, then e_0..e_{K-1}, then
 // loss_0..loss_{K-1}.
 inline constexpr int kThrowParams = 6 + 2 * kModelBounces;
-// Camera parameters: eye x, y, z (m), yaw, pitch, roll (rad), fx (px), radial distortion k1, k2
-// (these two replace ModelConstants::distortion[0], [1]).
-inline constexpr int kCameraParams = 9;
+// Camera parameters: eye x, y, z (m), yaw, pitch, roll (rad), fx (px), radial distortion k1, k2,
+// tangential distortion p1, p2, principal point cx, cy (px) (these replace
+// ModelConstants::distortion[0..3] and cx_px, cy_px).
+inline constexpr int kCameraParams = 13;
 
-// Ball centre at time t_s (seconds since the throw's t = 0); `bounces` (if given) receives the
-// number of bounces before t_s.
-template <typename T>
-Eigen::Matrix<T, 3, 1> BallPosition(const T* q, const ModelConstants& c, double t_s,
+// Ball centre at time t_s (seconds since the throw's t = 0; a double, or T when the time itself
+// is differentiated, as in TrackedPoint); `bounces` (if given) receives the number of bounces
+// before t_s.
+template <typename T, typename Time>
+Eigen::Matrix<T, 3, 1> BallPosition(const T* q, const ModelConstants& c, const Time& t_s,
                                     int* bounces = nullptr) {
   using std::sqrt;
   const T g(c.gravity_mps2);
@@ -108,10 +110,36 @@ bool ProjectPoint(const T* cam, const ModelConstants& c, const Eigen::Matrix<T, 
   const auto& d = c.distortion;
   const T r2 = x * x + y * y;
   const T radial = T(1.0) + cam[7] * r2 + cam[8] * r2 * r2 + T(d[4]) * r2 * r2 * r2;
-  const T xd = x * radial + T(2.0 * d[2]) * x * y + T(d[3]) * (r2 + T(2.0) * x * x);
-  const T yd = y * radial + T(d[2]) * (r2 + T(2.0) * y * y) + T(2.0 * d[3]) * x * y;
-  *u = cam[6] * xd + T(c.cx_px);
-  *v = cam[6] * T(c.fy_over_fx) * yd + T(c.cy_px);
+  const T p1 = cam[9], p2 = cam[10];
+  const T xd = x * radial + T(2.0) * p1 * x * y + p2 * (r2 + T(2.0) * x * x);
+  const T yd = y * radial + p1 * (r2 + T(2.0) * y * y) + T(2.0) * p2 * x * y;
+  *u = cam[6] * xd + cam[11];
+  *v = cam[6] * T(c.fy_over_fx) * yd + cam[12];
+  return true;
+}
+
+// Nodes of the midpoint rule over a tracker window (TrackedPoint).
+inline constexpr int kWindowNodes = 6;
+
+// The point a centre-of-mass tracker reports at t_s: the mean of the projected ball over the
+// trailing window [t_s - window_s, t_s] its queue of events spans (stamped with the newest
+// event), by the midpoint rule over kWindowNodes nodes. In free flight the window is a lag the
+// throw's state absorbs; at a bounce it rounds the V (the recorded tracks' "rounding"). A
+// window of 0 is the plain projection. Returns false when a node is behind the camera.
+template <typename T>
+bool TrackedPoint(const T* q, const T* cam, const T& window_s, const ModelConstants& c,
+                  double t_s, T* u, T* v) {
+  *u = T(0.0);
+  *v = T(0.0);
+  for (int k = 0; k < kWindowNodes; ++k) {
+    const T t = T(t_s) - window_s * T((k + 0.5) / kWindowNodes);
+    T uk, vk;
+    if (!ProjectPoint(cam, c, BallPosition(q, c, t), &uk, &vk)) return false;
+    *u += uk;
+    *v += vk;
+  }
+  *u /= T(kWindowNodes);
+  *v /= T(kWindowNodes);
   return true;
 }
 

@@ -25,6 +25,9 @@
 
 namespace evtraj::calib {
 
+// Upper bound of the fitted tracker window, ms.
+inline constexpr double kMaxTrackerWindowMs = 40.0;
+
 struct CalibrationOptions {
   // Scale of the Huber loss on image residuals, px (tracker outliers). Default 2.
   double huber_px = 2.0;
@@ -44,6 +47,24 @@ struct CalibrationOptions {
   double focal_prior_sigma_frac = 0.1;
   // Prior standard deviation of the radial distortion k1, k2 around the scene's. Default 0.5.
   double distortion_prior_sigma = 0.5;
+  // The centre-of-mass tracker's window (bounce_model.h, TrackedPoint): the model point is the
+  // mean of the projected ball over the trailing window its event queue spans, which rounds the
+  // bounces as the tracker does. fit_tracker_window: one window shared by all throws, fitted in
+  // the joint fit (0..kMaxTrackerWindowMs), starting from tracker_window_ms; otherwise
+  // tracker_window_ms is held (0: the plain projection, the behaviour before). Defaults false, 0.
+  bool fit_tracker_window = false;
+  double tracker_window_ms = 0.0;
+  // The tracker's acquisition hook: per throw, an image offset (du, dv) (px, within ±40) added
+  // to the model point and decaying as exp(-t / hook_tau_ms) from the throw's first fitted
+  // point — the centre-of-mass tracker's first means lag the entering ball. Defaults false, 30.
+  bool fit_entry_hook = false;
+  double hook_tau_ms = 30.0;
+  // Also fit the principal point (cx, cy) and the tangential distortion (p1, p2) in the joint
+  // fit, with Gaussian priors of these sigmas (px; dimensionless) around the scene's. Defaults
+  // false (held at the scene's), 10 px, 0.01.
+  bool fit_principal_point = false;
+  double principal_point_prior_sigma_px = 10.0;
+  double tangential_prior_sigma = 0.01;
   // Fit the camera (false: the scene's camera is kept, throws only). Default true.
   bool fit_camera = true;
   // Throws with fewer points are skipped (reported, not fitted). Default 20.
@@ -100,6 +121,8 @@ struct ThrowFit {
   double gravity_pxps2 = 0;
   // Restarts tried.
   int restarts = 0;
+  // The fitted acquisition hook (du, dv) at the first fitted point, px (0 when not modelled).
+  std::array<double, 2> hook_px{};
 };
 
 struct CalibrationResult {
@@ -107,6 +130,8 @@ struct CalibrationResult {
   // Camera parameters (bounce_model.h layout) of the scene and fitted.
   std::array<double, kCameraParams> camera_initial{};
   std::array<double, kCameraParams> camera_fitted{};
+  // The tracker window of the model, fitted or held (CalibrationOptions), ms.
+  double tracker_window_ms = 0;
   std::vector<ThrowFit> throws;
   // Over fitted throws: per-throw RMSE median and p90, px.
   double median_rmse_px = 0;
