@@ -256,8 +256,7 @@ void AddCalibrateCommand(CLI::App& app) {
   cmd->add_flag("--fit-entry-hook", a->options.fit_entry_hook,
                 "fit each throw's tracker acquisition hook: an image offset decaying as "
                 "exp(-t / --hook-tau-ms) from the first fitted point");
-  cmd->add_option("--hook-tau-ms", a->options.hook_tau_ms,
-                  "decay time of the acquisition hook, ms")
+  cmd->add_option("--hook-tau-ms", a->options.hook_tau_ms, "decay time of the acquisition hook, ms")
       ->capture_default_str();
   cmd->add_flag("--fit-principal-point", a->options.fit_principal_point,
                 "also fit the principal point (cx, cy) and the tangential distortion (p1, p2), "

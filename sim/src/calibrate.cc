@@ -233,7 +233,8 @@ void AddThrow(ceres::Problem* problem, const std::vector<Obs>& obs, const ModelC
         new ceres::AutoDiffCostFunction<PointResidual, 2, kThrowParams, kCameraParams, 1, 2>(
             new PointResidual(o, c, m));
     problem->AddResidualBlock(cost, new ceres::HuberLoss(huber_px), q, cam, t.window_s, t.hook_px);
-  }  problem->AddResidualBlock(
+  }
+  problem->AddResidualBlock(
       new ceres::AutoDiffCostFunction<BouncePrior, 2 * kModelBounces, kThrowParams>(
           new BouncePrior),
       nullptr, q);
@@ -424,8 +425,8 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
       if (f.fitted) {
         if (round > 0) f.params = InitialThrow(obs[i], cam, c, plane_y, 0);
         if (round > 0) f.hook_px = {0, 0};
-        double best = FitThrow(obs[i], c, tracker, &cam, {&window_s, f.hook_px.data()}, options,
-                               &f.params);
+        double best =
+            FitThrow(obs[i], c, tracker, &cam, {&window_s, f.hook_px.data()}, options, &f.params);
         // restarts from other depths (a monocular fit can settle on the wrong one)
         for (int r = 0; r < options.restarts && best > options.restart_above_px; ++r) {
           std::array<double, kThrowParams> q =
@@ -501,8 +502,8 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
   for (size_t i = 0; i < n; ++i) {
     ThrowFit& f = result.throws[i];
     if (!f.fitted) continue;
-    Errors(obs[i], c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(),
-           &f.rmse_px, &f.max_error_px);
+    Errors(obs[i], c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(), &f.rmse_px,
+           &f.max_error_px);
     rmses.push_back(f.rmse_px);
     const double t_end = obs[i].back().t_s;
     int before_end = 0;
@@ -545,8 +546,7 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     if (!f.fitted) continue;
     for (const Obs& o : obs[i]) {
       double e[2];
-      if (!ModelResidual(o, c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(),
-                         e))
+      if (!ModelResidual(o, c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(), e))
         continue;
       bool near = false;
       for (double tb : f.bounce_times_s) near = near || std::abs(o.t_s - tb) <= 0.02;

@@ -7,6 +7,7 @@
 #include "../shared_data.h"
 #include "evtraj/core/track/fidelity_table.h"
 #include "evtraj/core/track/recorded.h"
+#include "evtraj/core/track/sampler.h"
 #include "evtraj/core/track/track_fidelity.h"
 #include "evtraj/core/track/track_stats.h"
 #include "evtraj/core/util/error.h"
@@ -19,9 +20,9 @@ using json = nlohmann::json;
 
 // An image-plane throw with known causes: u moves left at speed_pxps (plus u_accel_pxps2, e.g. a
 // drag), v falls with image gravity g_pxps2 and bounces on line_px with restitution e; an entry
-// hook adds hook_u_px, hook_v_px times exp(-t / 20 ms) to u, v; the tracker's window averages the ball over the
-// trailing window_ms; noise across and along the motion. Sampled every 4 ms while u >= 0 (3 s
-// at most).
+// hook adds hook_u_px, hook_v_px times exp(-t / 20 ms) to u, v; the tracker's window averages the
+// ball over the trailing window_ms; noise across and along the motion. Sampled every 4 ms while u
+// >= 0 (3 s at most).
 struct ImageThrow {
   double u0_px = 300, speed_pxps = 380, u_accel_pxps2 = 0;
   double v0_px = 60, vv0_pxps = 50, g_pxps2 = 2300, line_px = 138, e = 0.85;
@@ -35,8 +36,7 @@ void Ball(const ImageThrow& p, double t, double* u, double* v) {
   double z = p.v0_px, w = p.vv0_pxps, s = t;  // v grows downwards
   for (int k = 0; k < 10; ++k) {
     // time to reach the line: z + w tau + g tau^2 / 2 = line
-    const double tau =
-        (-w + std::sqrt(w * w + 2 * p.g_pxps2 * (p.line_px - z))) / p.g_pxps2;
+    const double tau = (-w + std::sqrt(w * w + 2 * p.g_pxps2 * (p.line_px - z))) / p.g_pxps2;
     if (s < tau) break;
     s -= tau;
     w = -p.e * (w + p.g_pxps2 * tau);
@@ -142,30 +142,43 @@ TEST(FidelityDiagnosis, BounceLineRoundingRecoversTheTrackerWindow) {
   EXPECT_GT(e["rounding"]["ci_low"].get<double>(), 0.5);
   // the corner is not moved by the window
   EXPECT_LT(std::abs(e["apex_line"]["difference"].get<double>()), 0.2);
-  EXPECT_NE(d["text"].get<std::string>().find("the rounding is the larger part"),
-            std::string::npos)
+  EXPECT_NE(d["text"].get<std::string>().find("the rounding is the larger part"), std::string::npos)
       << d["text"];
   // and a table moved in the image moves the corner instead
   ImageThrow lower;
   lower.line_px = 140;
   const json d2 = Diagnose(MakeSet(lower, 40, 2), recorded, "bounce line y");
   EXPECT_NEAR(d2["evidence"]["apex_line"]["difference"].get<double>(), 2.0, 0.3);
-  EXPECT_NE(d2["text"].get<std::string>().find("the corner is the larger part"),
-            std::string::npos)
+  EXPECT_NE(d2["text"].get<std::string>().find("the corner is the larger part"), std::string::npos)
       << d2["text"];
 }
 
 TEST(FidelityDiagnosis, DurationNamesTheSlowerThrows) {
   ImageThrow slow;
   slow.speed_pxps = 340;
-  const json d = Diagnose(MakeSet({}, 40, 4), MakeSet(slow, 40, 5), "duration");
-  EXPECT_NE(d["text"].get<std::string>().find("the largest part is the inside"),
-            std::string::npos)
+  const std::vector<Track> synthetic = MakeSet({}, 40, 4), recorded = MakeSet(slow, 40, 5);
+  const json d = Diagnose(synthetic, recorded, "duration");
+  EXPECT_NE(d["text"].get<std::string>().find("the largest part is the inside"), std::string::npos)
       << d["text"];
   const json& speed = d["evidence"]["inside_u_speed"];
   EXPECT_NEAR(speed["difference"].get<double>(), 40, 10);
   EXPECT_LT(speed["ci_low"].get<double>(), 40);
   EXPECT_GT(speed["ci_high"].get<double>(), 40);
+  // emitted every 2 px as the tracker does, the rate follows the speed, not the jitter
+  SamplerOptions every_2px;
+  every_2px.strategy = SamplingStrategy::kSpatial;
+  every_2px.distance_px = 2;
+  auto emit = [&](const std::vector<Track>& in) {
+    std::vector<Track> out;
+    for (const Track& t : in) out.push_back(SampleTrack(t, every_2px));
+    return out;
+  };
+  const json r = Diagnose(emit(synthetic), emit(recorded), "raw rate");
+  EXPECT_NE(r["text"].get<std::string>().find("is the ball's image speed"), std::string::npos)
+      << r["text"];
+  EXPECT_NEAR(r["evidence"]["path_speed"]["difference"].get<double>() /
+                  r["evidence"]["path_speed"]["recorded_median"].get<double>(),
+              40.0 / 340, 0.04);
 }
 
 TEST(FidelityDiagnosis, JitterNamesItsComponent) {
@@ -174,10 +187,12 @@ TEST(FidelityDiagnosis, JitterNamesItsComponent) {
   along.noise_along_px = 0.4;
   quiet.noise_across_px = 0.2;
   const std::vector<Track> recorded = MakeSet(quiet, 40, 7);
-  const json a = Diagnose(MakeSet(across, 40, 6), recorded, "jitter (9-point Savitzky-Golay residual)");
+  const json a =
+      Diagnose(MakeSet(across, 40, 6), recorded, "jitter (9-point Savitzky-Golay residual)");
   EXPECT_NE(a["text"].get<std::string>().find("is across the motion"), std::string::npos)
       << a["text"];
-  const json b = Diagnose(MakeSet(along, 40, 6), recorded, "jitter (9-point Savitzky-Golay residual)");
+  const json b =
+      Diagnose(MakeSet(along, 40, 6), recorded, "jitter (9-point Savitzky-Golay residual)");
   EXPECT_NE(b["text"].get<std::string>().find("is along the motion"), std::string::npos)
       << b["text"];
 }

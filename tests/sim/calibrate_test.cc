@@ -262,10 +262,10 @@ TEST(Calibrate, RecoversThePrincipalPointFromNoisySyntheticThrows) {
   auto truth_cam = CameraParamsFromScene(s.camera);
   truth_cam[6] = 252;
   truth_cam[7] = -0.12;
-  truth_cam[9] = 0.004;   // p1
-  truth_cam[10] = -0.003; // p2
-  truth_cam[11] = 157.0;  // cx, 5.5 px right of the centre
-  truth_cam[12] = 115.0;  // cy, 4.5 px up
+  truth_cam[9] = 0.004;    // p1
+  truth_cam[10] = -0.003;  // p2
+  truth_cam[11] = 157.0;   // cx, 5.5 px right of the centre
+  truth_cam[12] = 115.0;   // cy, 4.5 px up
   Rng rng(51);
   std::vector<Track> tracks;
   std::vector<std::string> names;
@@ -292,7 +292,8 @@ TEST(Calibrate, RecoversThePrincipalPointFromNoisySyntheticThrows) {
   // cy trades off with the pitch (both move the image vertically), only the lens and the
   // table's perspective separate them
   EXPECT_NEAR(r.camera_fitted[12], truth_cam[12], 4.0);
-  EXPECT_LT(std::abs(r.camera_fitted[12] - truth_cam[12]), std::abs(plain.camera_fitted[12] - truth_cam[12]));
+  EXPECT_LT(std::abs(r.camera_fitted[12] - truth_cam[12]),
+            std::abs(plain.camera_fitted[12] - truth_cam[12]));
   EXPECT_NEAR(r.camera_fitted[6], 252, 252 * 0.02);
   EXPECT_NEAR(r.camera_fitted[7], truth_cam[7], 0.04);
   // without the flag they are held at the scene's

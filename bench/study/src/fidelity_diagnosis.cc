@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "evtraj/core/track/track_shape.h"
@@ -106,9 +107,8 @@ BounceMeasure MeasureBounce(const Track& track, int64_t t_bounce_us) {
   b.apex_px = b.rounding_px = b.window_ms = kNaN;
   // the lowest point within ±20 ms of the first point at or after the instant (as
   // MeasureFidelity's bounce line)
-  const auto it =
-      std::lower_bound(track.begin(), track.end(), t_bounce_us,
-                       [](const TrackPoint& p, int64_t x) { return p.t_us < x; });
+  const auto it = std::lower_bound(track.begin(), track.end(), t_bounce_us,
+                                   [](const TrackPoint& p, int64_t x) { return p.t_us < x; });
   const size_t i0 = std::min<size_t>(it - track.begin(), track.size() - 1);
   const TrackShapeOptions shape;
   size_t low = i0;
@@ -148,8 +148,7 @@ BounceMeasure MeasureBounce(const Track& track, int64_t t_bounce_us) {
   b.rounding_px = b.apex_px - b.line_px;
   // a boxcar of width W over a V of slopes a (in) and b (out) lowers its peak by W ab / 2(a + b)
   if (slope_down > 0 && slope_up > 0 && b.rounding_px > 0)
-    b.window_ms =
-        1e3 * 2 * (slope_down + slope_up) * b.rounding_px / (slope_down * slope_up);
+    b.window_ms = 1e3 * 2 * (slope_down + slope_up) * b.rounding_px / (slope_down * slope_up);
   return b;
 }
 
@@ -184,8 +183,8 @@ json QuantityJson(const DiagnosisQuantity& q, const std::string& unit) {
 // "name a vs b unit (p X)": a synthetic-vs-recorded clause.
 std::string Clause(const std::string& name, const DiagnosisQuantity& q, const std::string& unit,
                    int digits = 2) {
-  return (name.empty() ? "" : name + " ") + F(q.synthetic, digits) + " vs " + F(q.recorded, digits) +
-         (unit.empty() ? "" : " " + unit) + " (KS p " + P(q.ks_p) + ")";
+  return (name.empty() ? "" : name + " ") + F(q.synthetic, digits) + " vs " +
+         F(q.recorded, digits) + (unit.empty() ? "" : " " + unit) + " (KS p " + P(q.ks_p) + ")";
 }
 
 bool Differs(const DiagnosisQuantity& q, double alpha) {
@@ -315,28 +314,37 @@ json DiagnoseDuration(const Sets& s, const FidelityDiagnosisOptions& o) {
               {"ci_high", drift.ci_high}}}}}};
 }
 
-// Rate = path speed / spacing (the spacing has its own row).
+// Rate = raw path speed / spacing, and the raw path = the ball's path x the jitter's inflation.
 json DiagnoseRate(const Sets& s, const json& table, const FidelityDiagnosisOptions& o) {
   const DiagnosisQuantity speed =
       Compare(s, PerTrack(&TrackMeasure::path_speed_pxps), o, o.seed + 11);
-  const DiagnosisQuantity gaps = Compare(s, PerTrack(&TrackMeasure::gap_share), o, o.seed + 12);
+  const DiagnosisQuantity inflation =
+      Compare(s, PerTrack(&TrackMeasure::path_inflation), o, o.seed + 12);
+  const DiagnosisQuantity gaps = Compare(s, PerTrack(&TrackMeasure::gap_share), o, o.seed + 13);
   double spacing_p = kNaN;
   for (const json& row : table["rows"])
     if (row["statistic"] == "raw spacing") spacing_p = row["ks_p"].get<double>();
-  std::string text;
-  if (Differs(speed, o.alpha))
-    text = "the rate is path speed over spacing; the spacing matches" +
-           std::string(std::isfinite(spacing_p) ? " (KS p " + P(spacing_p) + ")" : "") +
-           " and the image path speed differs (" + Clause("", speed, "px/s", 0) +
-           "): the throws' speed, the same cause as the duration, not the tracker's granularity";
-  else
-    text = "the path speed matches (" + Clause("", speed, "px/s", 0) +
-           "): the tracker's update granularity (events per update, spatial delta)";
+  // the relative differences of the three factors: the largest names the cause
+  auto rel = [](const DiagnosisQuantity& q) { return std::abs(q.difference / q.recorded); };
+  const bool jitter_larger = rel(inflation) > rel(speed);
+  std::string text = "rate = ball path speed x path inflation by jitter / spacing: " +
+                     Clause("path speed (10 ms grid)", speed, "px/s", 0) + ", " +
+                     Clause("inflation", inflation, "", 3) + ", spacing KS p " + P(spacing_p) +
+                     "; ";
+  const DiagnosisQuantity& main = jitter_larger ? inflation : speed;
+  text += "the larger part (" + F(100 * main.difference / main.recorded, 1) + " %, KS p " +
+          P(main.ks_p) + ") is " +
+          (jitter_larger ? "the jitter's inflation of the path: a noisier tracker output crosses "
+                           "the spatial delta more often (see the jitter row)"
+                         : "the ball's image speed: the throws' speed, the same cause as the "
+                           "duration, not the tracker's granularity");
   if (Differs(gaps, o.alpha))
     text += "; tracker dropouts differ (" + Clause("time in gaps > 10 ms", gaps, "", 3) + ")";
   return {{"text", text},
           {"evidence",
-           {{"path_speed", QuantityJson(speed, "px/s")}, {"gap_share", QuantityJson(gaps, "")}}}};
+           {{"path_speed", QuantityJson(speed, "px/s")},
+            {"path_inflation", QuantityJson(inflation, "")},
+            {"gap_share", QuantityJson(gaps, "")}}}};
 }
 
 json DiagnoseBounceLine(const Sets& s, const FidelityDiagnosisOptions& o) {
@@ -373,23 +381,25 @@ json DiagnoseBounceLine(const Sets& s, const FidelityDiagnosisOptions& o) {
             " ms where it is positive): the tracker's time window at the bounce (queue events "
             "over the event rate per px of motion), not the camera or the table";
   else
-    text += "the corner is the larger part: where the table is in the image (camera "
-            "pitch/height, contact point, spread of bounce depths)";
+    text +=
+        "the corner is the larger part: where the table is in the image (camera "
+        "pitch/height, contact point, spread of bounce depths)";
   if (tilt_differs)
     text += "; the line's tilt across the image differs (" + F(ts.value, 4) + " vs " +
             F(tr.value, 4) + " px/px): camera roll";
-  return {{"text", text},
-          {"evidence",
-           {{"apex_line", QuantityJson(apex, "px")},
-            {"rounding", QuantityJson(rounding, "px")},
-            {"rounding_window", QuantityJson(window, "ms")},
-            {"tilt_synthetic",
-             {{"unit", "px/px"}, {"slope", ts.value}, {"ci_low", ts.ci_low}, {"ci_high", ts.ci_high}}},
-            {"tilt_recorded",
-             {{"unit", "px/px"},
-              {"slope", tr.value},
-              {"ci_low", tr.ci_low},
-              {"ci_high", tr.ci_high}}}}}};
+  return {
+      {"text", text},
+      {"evidence",
+       {{"apex_line", QuantityJson(apex, "px")},
+        {"rounding", QuantityJson(rounding, "px")},
+        {"rounding_window", QuantityJson(window, "ms")},
+        {"tilt_synthetic",
+         {{"unit", "px/px"}, {"slope", ts.value}, {"ci_low", ts.ci_low}, {"ci_high", ts.ci_high}}},
+        {"tilt_recorded",
+         {{"unit", "px/px"},
+          {"slope", tr.value},
+          {"ci_low", tr.ci_low},
+          {"ci_high", tr.ci_high}}}}}};
 }
 
 json DiagnoseGravity(const Sets& s, const FidelityDiagnosisOptions& o) {
@@ -429,11 +439,11 @@ json DiagnoseGravity(const Sets& s, const FidelityDiagnosisOptions& o) {
     for (size_t i = 0; i < hooks.size(); ++i) text += (i ? "; " : "") + hooks[i];
     text += " (a hook bends the arcs where the ball enters or leaves the view)";
   }
-  const std::string between = "complete arcs between bounces: " +
-                              Clause("gravity", between_g, "px/s^2", 0) + ", " +
-                              F(100 * between_g.difference / between_g.recorded, 1) + " % [" +
-                              F(100 * between_g.ci_low / between_g.recorded, 1) + ", " +
-                              F(100 * between_g.ci_high / between_g.recorded, 1) + "]";
+  const std::string between =
+      "complete arcs between bounces: " + Clause("gravity", between_g, "px/s^2", 0) + ", " +
+      F(100 * between_g.difference / between_g.recorded, 1) + " % [" +
+      F(100 * between_g.ci_low / between_g.recorded, 1) + ", " +
+      F(100 * between_g.ci_high / between_g.recorded, 1) + "]";
   if (Differs(between_g, o.alpha))
     text += (text.empty() ? "" : "; ") + between +
             ": image-plane gravity of free flight (depth of the throws / focal length)";
@@ -458,17 +468,18 @@ json DiagnoseJitter(const Sets& s, const FidelityDiagnosisOptions& o) {
   const double d_across = across.synthetic * across.synthetic - across.recorded * across.recorded;
   const bool mostly_across = std::abs(d_across) >= std::abs(d_along);
   const DiagnosisQuantity& main = mostly_across ? across : along;
-  std::string text = Clause("jitter along the motion", along, "px", 3) + ", " +
-                     Clause("across", across, "px", 3) + "; the difference is " +
-                     (mostly_across ? "across" : "along") + " the motion (" +
-                     F(main.difference, 3) + " px [" + F(main.ci_low, 3) + ", " +
-                     F(main.ci_high, 3) + "]): ";
+  std::string text =
+      Clause("jitter along the motion", along, "px", 3) + ", " + Clause("across", across, "px", 3) +
+      "; the difference is " + (mostly_across ? "across" : "along") + " the motion (" +
+      F(main.difference, 3) + " px [" + F(main.ci_low, 3) + ", " + F(main.ci_high, 3) + "]): ";
   if (mostly_across)
-    text += "position noise of the tracker's queue mean (events per queue and their spread over "
-            "the ball, the sensor's event noise), not the output granularity";
+    text +=
+        "position noise of the tracker's queue mean (events per queue and their spread over "
+        "the ball, the sensor's event noise), not the output granularity";
   else
-    text += "the spacing/time granularity of the tracker's output (events per update, delta), "
-            "not the position noise";
+    text +=
+        "the spacing/time granularity of the tracker's output (events per update, delta), "
+        "not the position noise";
   return {{"text", text},
           {"evidence",
            {{"jitter_along", QuantityJson(along, "px")},
@@ -512,8 +523,16 @@ TrackMeasure MeasureForDiagnosis(const Track& track, const FidelityDiagnosisOpti
     const int64_t dt = track[i].t_us - track[i - 1].t_us;
     if (dt > kGapUs) gaps += dt * 1e-6;
   }
+  double smooth = 0;
+  std::optional<TrackPoint> prev;
+  for (int64_t t = track.front().t_us; t <= track.back().t_us; t += kGapUs) {
+    const std::optional<TrackPoint> p = InterpolateTrack(track, t);
+    if (p && prev) smooth += std::hypot(p->u_px - prev->u_px, p->v_px - prev->v_px);
+    if (p) prev = p;
+  }
   const bool timed = m.duration_s > 0;
-  m.path_speed_pxps = timed ? path / m.duration_s : kNaN;
+  m.path_speed_pxps = timed ? smooth / m.duration_s : kNaN;
+  m.path_inflation = smooth > 0 ? path / smooth : kNaN;
   m.gap_share = timed ? gaps / m.duration_s : kNaN;
   // Savitzky–Golay residual (as ComputeJitterStats) split along/across the local direction
   const std::vector<double> w = SavitzkyGolayWeights(9, 2);
@@ -522,7 +541,8 @@ TrackMeasure MeasureForDiagnosis(const Track& track, const FidelityDiagnosisOpti
   int64_t n = 0;
   for (int i = h; i + h < static_cast<int>(track.size()); ++i) {
     double fu = 0, fv = 0;
-    for (int j = -h; j <= h; ++j) fu += w[j + h] * track[i + j].u_px, fv += w[j + h] * track[i + j].v_px;
+    for (int j = -h; j <= h; ++j)
+      fu += w[j + h] * track[i + j].u_px, fv += w[j + h] * track[i + j].v_px;
     double du = track[i + 1].u_px - track[i - 1].u_px, dv = track[i + 1].v_px - track[i - 1].v_px;
     const double norm = std::hypot(du, dv);
     if (norm <= 0) continue;
@@ -574,7 +594,8 @@ json DiagnoseFidelity(const std::vector<Track>& synthetic, const std::vector<Tra
   o.Validate();
   Sets s;
   for (const Track& t : synthetic)
-    if (static_cast<int>(t.size()) >= o.min_points) s.synthetic.push_back(MeasureForDiagnosis(t, o));
+    if (static_cast<int>(t.size()) >= o.min_points)
+      s.synthetic.push_back(MeasureForDiagnosis(t, o));
   for (const Track& t : recorded)
     if (static_cast<int>(t.size()) >= o.min_points) s.recorded.push_back(MeasureForDiagnosis(t, o));
   json out = json::object();

@@ -127,8 +127,8 @@ inline constexpr int kWindowNodes = 6;
 // throw's state absorbs; at a bounce it rounds the V (the recorded tracks' "rounding"). A
 // window of 0 is the plain projection. Returns false when a node is behind the camera.
 template <typename T>
-bool TrackedPoint(const T* q, const T* cam, const T& window_s, const ModelConstants& c,
-                  double t_s, T* u, T* v) {
+bool TrackedPoint(const T* q, const T* cam, const T& window_s, const ModelConstants& c, double t_s,
+                  T* u, T* v) {
   *u = T(0.0);
   *v = T(0.0);
   for (int k = 0; k < kWindowNodes; ++k) {

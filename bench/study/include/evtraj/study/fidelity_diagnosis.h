@@ -84,8 +84,10 @@ struct TrackMeasure {
   // image: entry, inside and exit times (s; NaN when no point is inside), and the horizontal
   // image speed over the inside part (px/s).
   double entry_s = 0, inside_s = 0, exit_s = 0, inside_u_speed_pxps = 0;
-  // Path length over the duration, px/s.
-  double path_speed_pxps = 0;
+  // Path length over the duration, px/s: of the track on a 10 ms grid (the ball's image speed,
+  // insensitive to jitter), and the raw track's path over that one (> 1: jitter lengthens the
+  // path, and a tracker that emits every delta px emits more often).
+  double path_speed_pxps = 0, path_inflation = 0;
   // Share of the duration in gaps of more than 10 ms between points.
   double gap_share = 0;
   // RMS of the 9-point quadratic Savitzky–Golay residual along and across the motion, px.
