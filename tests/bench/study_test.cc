@@ -135,6 +135,16 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EXPECT_TRUE(fs::exists(options.results_dir / "sim_vs_recorded.png"));
   const std::string report = ReadFile(options.results_dir / "report.md");
   EXPECT_NE(report.find("trained on synthetic + recorded"), std::string::npos);
+  // a failing fidelity row of a diagnosed statistic says, from the data, what it is missing
+  int diagnosed = 0;
+  for (const json& row : r["fidelity"]["rows"]) {
+    if (!row.contains("diagnosis")) continue;
+    ++diagnosed;
+    EXPECT_LT(row["ks_p"].get<double>(), 0.05) << row["statistic"];
+    EXPECT_EQ(row["missing"], row["diagnosis"]["text"]);
+    EXPECT_NE(report.find(row["missing"].get<std::string>()), std::string::npos);
+  }
+  EXPECT_GT(diagnosed, 0);
   fs::remove_all(root);
 }
 
