@@ -16,6 +16,7 @@
 #include "evtraj/core/util/error.h"
 #include "evtraj/scene/scene.h"
 #include "evtraj/sim/dataset.h"
+#include "evtraj/study/fidelity_diagnosis.h"
 
 namespace evtraj::app {
 
@@ -105,6 +106,10 @@ void PrintFidelity(const nlohmann::json& table) {
     std::printf("| %s | %s | %s | %.3g |\n", name.c_str(), cell(r["synthetic"]).c_str(),
                 cell(r["recorded"]).c_str(), r["ks_p"].get<double>());
   }
+  for (const nlohmann::json& r : table["rows"])
+    if (r.contains("diagnosis"))
+      std::printf("\n%s: %s\n", r["statistic"].get<std::string>().c_str(),
+                  r["diagnosis"]["text"].get<std::string>().c_str());
 }
 
 void Run(const CalibrateArgs& a) {
@@ -117,8 +122,9 @@ void Run(const CalibrateArgs& a) {
 
   if (!a.compare_tracks_dir.empty()) {
     // the study report's fidelity table: tracker output vs the (selected) recorded throws
-    const nlohmann::json table =
-        FidelityTableJson(ReadTrackDir(a.compare_tracks_dir), tracks, a.compare_d_px);
+    const std::vector<Track> synthetic = ReadTrackDir(a.compare_tracks_dir);
+    nlohmann::json table = FidelityTableJson(synthetic, tracks, a.compare_d_px);
+    study::AddFidelityDiagnosis(synthetic, tracks, &table);
     if (!a.report_path.empty()) WriteFileAtomic(a.report_path, table.dump(2) + "\n");
     PrintFidelity(table);
     return;
@@ -186,14 +192,14 @@ void Run(const CalibrateArgs& a) {
       "calibrate: %d/%zu throws fitted; reconstruction RMSE median %.3f px, p90 %.3f px\n"
       "  camera: eye z %+.4f m, pitch %+.3f deg, roll %+.3f deg, focal x %.4f\n"
       "  restitution %.3f ± %.3f (%lld bounces), tangential loss %.3f ± %.3f\n"
-      "  gravity as seen %.0f ± %.0f px/s^2; bounces in track %d..%d\n"
+      "  gravity as seen %.0f ± %.0f px/s^2; bounces in track %d..%d; tracker window %.2f ms\n"
       "  wrote %s%s%s\n",
       result.fitted_throws, result.throws.size(), result.median_rmse_px, result.p90_rmse_px,
       cam["eye_z_m"].get<double>(), cam["pitch_deg"].get<double>(), cam["roll_deg"].get<double>(),
       cam["fx_ratio"].get<double>(), dist.restitution.mean, dist.restitution.stddev,
       static_cast<long long>(dist.restitution.count), dist.tangential_loss.mean,
       dist.tangential_loss.stddev, dist.gravity_pxps2.mean, dist.gravity_pxps2.stddev,
-      dist.min_bounces, dist.max_bounces, a.out_path.string().c_str(),
+      dist.min_bounces, dist.max_bounces, result.tracker_window_ms, a.out_path.string().c_str(),
       a.report_path.empty() ? "" : " and ", a.report_path.string().c_str());
 }
 }  // namespace
@@ -239,6 +245,22 @@ void AddCalibrateCommand(CLI::App& app) {
       "--independent-throws", [a](int64_t) { a->options.write_fitted_throws = false; },
       "write only independent ranges of the throw state and bounce distributions, not the "
       "fitted throws (their joint distribution)");
+  cmd->add_flag("--fit-tracker-window", a->options.fit_tracker_window,
+                "fit one centre-of-mass tracker window shared by all throws: the model point is "
+                "the mean of the ball over the trailing window the tracker's event queue spans, "
+                "which rounds the bounces as the tracker does");
+  cmd->add_option("--tracker-window-ms", a->options.tracker_window_ms,
+                  "the tracker window held (or, with --fit-tracker-window, the start of its fit), "
+                  "ms; 0 = the plain projection")
+      ->capture_default_str();
+  cmd->add_flag("--fit-entry-hook", a->options.fit_entry_hook,
+                "fit each throw's tracker acquisition hook: an image offset decaying as "
+                "exp(-t / --hook-tau-ms) from the first fitted point");
+  cmd->add_option("--hook-tau-ms", a->options.hook_tau_ms, "decay time of the acquisition hook, ms")
+      ->capture_default_str();
+  cmd->add_flag("--fit-principal-point", a->options.fit_principal_point,
+                "also fit the principal point (cx, cy) and the tangential distortion (p1, p2), "
+                "written to the scene's camera");
   cmd->add_flag(
       "--fixed-camera", [a](int64_t) { a->options.fit_camera = false; },
       "keep the scene's camera (fit throws only)");

@@ -28,6 +28,7 @@
 #include "evtraj/core/util/progress.h"
 #include "evtraj/core/util/quantile.h"
 #include "evtraj/study/code_hash.h"
+#include "evtraj/study/fidelity_diagnosis.h"
 #include "report.h"
 #include "stages.h"
 
@@ -278,8 +279,11 @@ void DescribeTracks(const BenchConfig& config, const std::vector<Track>& tracks,
   json shapes = {{"synthetic", ShapeStatsToJson(tracks)}};
   if (!recorded.empty()) shapes["recorded"] = ShapeStatsToJson(recorded);
   (*results)["sim_vs_recorded"] = shapes;
-  if (!recorded.empty())
+  if (!recorded.empty()) {
     (*results)["fidelity"] = FidelityTableJson(tracks, recorded, config.windows.sweep_d_px);
+    // beside each failing row, which effect the data point at (fidelity_diagnosis.h)
+    AddFidelityDiagnosis(tracks, recorded, &(*results)["fidelity"]);
+  }
 }
 
 // The runs of the sweep: results.json's "runs" and "figures", the first seed's training of each
