@@ -138,3 +138,6 @@ evtraj_test(bench/open_bench LIBS evtraj::core)
 target_compile_definitions(bench_open_bench_test PRIVATE EVTRAJ_BINARY="$<TARGET_FILE:evtraj>"
   EVTRAJ_EXAMPLE_BINARY="$<TARGET_FILE:evtraj_example_const_accel>")
 add_dependencies(bench_open_bench_test evtraj evtraj_example_const_accel)
+
+# issue 15: the region path writes the reference path's events
+evtraj_test(emulator/identical_events LIBS evtraj::emulator evtraj::sim)

@@ -3,7 +3,9 @@
 // LLVM. Links OSMesa only; the entry point is osmesa_module.h's C function.
 #include "osmesa_module.h"
 
+#define GL_GLEXT_PROTOTYPES 1
 #include <GL/gl.h>
+#include <GL/glext.h>
 #include <GL/osmesa.h>
 
 #include <algorithm>
@@ -14,6 +16,7 @@
 #include <vector>
 
 #include "evtraj/core/util/error.h"
+#include "footprint.h"
 #include "shading.h"
 
 namespace evtraj::emulator {
@@ -46,7 +49,8 @@ constexpr double kPixelMax = 65535.0;
 struct Impl {
   scene::SceneModel scene;
   OSMesaContext context = nullptr;
-  std::vector<Pixel> buffer;  // RGBA, row 0 at the top
+  std::vector<Pixel> buffer;    // RGBA, row 0 at the top
+  std::vector<Pixel> readback;  // RGBA of the last region drawn, its bottom row first
   // GL colours clamp at 1: the whole image is drawn scaled by `scale` and divided back
   double scale = 1.0;
   GLuint floor_texture = 0, table_texture = 0;
@@ -54,8 +58,11 @@ struct Impl {
   // float sphere_begin[l]
   std::vector<float> sphere;
   int sphere_begin[kNumSphereLevels] = {};
+  // the meshes in a GL buffer (client arrays would be copied at every draw)
+  GLuint sphere_buffer = 0;
   int width = 0, height = 0;
   double max_sphere_edge_px = 0;
+  footprint::View view;
 
   void MakeCurrent() {
     EVTRAJ_CHECK(OSMesaMakeCurrent(context, buffer.data(), kPixelType, width, height),
@@ -69,7 +76,14 @@ struct Impl {
   void DrawTableSides();
   int SphereLevel(const Eigen::Vector3d& c, double r) const;
   void DrawSphere(int level);
+  // The state no frame changes (camera, light, tests), set once: every GL state change is
+  // validated again at the next draw.
+  void SetFixedState();
   void Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region);
+  // False when nothing of `what` (receiver 0 = the floor's shadow, 1 = the table top's, -1 = the
+  // sphere) of ball b can fall inside `region`: its pass can be skipped.
+  bool Touches(const scene::SceneSnapshot& snapshot, size_t b, int what,
+               const PixelRect& region) const;
 };
 
 GLuint Impl::CheckerTexture(const scene::Appearance& a, double* base_albedo) {
@@ -181,26 +195,34 @@ int Impl::SphereLevel(const Eigen::Vector3d& c, double r) const {
 void Impl::DrawSphere(int level) {
   glEnableClientState(GL_VERTEX_ARRAY);
   glEnableClientState(GL_NORMAL_ARRAY);
-  const float* mesh = sphere.data() + sphere_begin[level];
+  glBindBuffer(GL_ARRAY_BUFFER, sphere_buffer);
+  const auto* mesh = reinterpret_cast<const void*>(sizeof(float) * sphere_begin[level]);
   glVertexPointer(3, GL_FLOAT, 0, mesh);
   glNormalPointer(GL_FLOAT, 0, mesh);
   const int slices = kSphereSlices[level];
   const int per_strip = 2 * (slices + 1);
   for (int k = 0; k < slices / 2; ++k) glDrawArrays(GL_TRIANGLE_STRIP, k * per_strip, per_strip);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
   glDisableClientState(GL_NORMAL_ARRAY);
   glDisableClientState(GL_VERTEX_ARRAY);
 }
 
-void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
+bool Impl::Touches(const scene::SceneSnapshot& snapshot, size_t b, int what,
+                   const PixelRect& region) const {
+  const Eigen::Vector3d& c = snapshot.balls[b].position_m;
+  const double r = scene.balls[b].radius_m;
+  footprint::ImageBox box;
+  const bool bounded = what < 0 ? view.AddSphere(c, r, &box) : view.AddShadow(c, r, what, &box);
+  if (!bounded) return true;
+  const PixelRect p = box.Pixels(width, height);
+  return !PixelRect{std::max(p.x0, region.x0), std::max(p.y0, region.y0), std::min(p.x1, region.x1),
+                    std::min(p.y1, region.y1)}
+              .empty();
+}
+
+void Impl::SetFixedState() {
   const auto& light = scene.lighting;
   glViewport(0, 0, width, height);
-  // only the region (GL window rows count from the bottom); clears respect the scissor too
-  glEnable(GL_SCISSOR_TEST);
-  glScissor(region.x0, height - region.y1, region.x1 - region.x0, region.y1 - region.y0);
-  glClearColor(0, 0, 0, 1);
-  glClearStencil(0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-
   glMatrixMode(GL_PROJECTION);
   const auto p = osmesa_module::ProjectionMatrix(scene.camera, kNearM, kFarM);
   glLoadMatrixd(p.data());
@@ -232,9 +254,18 @@ void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
   glDepthFunc(GL_LESS);
   glDisable(GL_CULL_FACE);
   glEnable(GL_RESCALE_NORMAL);
+  glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
+}
+
+void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
+  // only the region (GL window rows count from the bottom); clears respect the scissor too
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(region.x0, height - region.y1, region.x1 - region.x0, region.y1 - region.y0);
+  glClearColor(0, 0, 0, 1);
+  glClearStencil(0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
   glEnable(GL_STENCIL_TEST);
   glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
-  glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
 
   double floor_albedo = 0, table_albedo = 0;
   const auto& fa = scene.floor.appearance;
@@ -256,6 +287,7 @@ void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
   DrawTableSides();
   glDisable(GL_TEXTURE_2D);
   for (size_t b = 0; b < scene.balls.size(); ++b) {
+    if (!Touches(snapshot, b, -1, region)) continue;
     SetMaterial(scene.balls[b].appearance.albedo);
     const Eigen::Vector3d c = snapshot.balls[b].position_m;
     const double r = scene.balls[b].radius_m;
@@ -268,20 +300,31 @@ void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
 
   // shadows: project each ball onto the receiver plane along the light, where that receiver
   // is visible (stencil), then redraw those pixels with ambient light only
-  const Eigen::Vector3d dir = light.direction.normalized();
+  const Eigen::Vector3d dir = scene.lighting.direction.normalized();
   if (dir.z() < -1e-9) {
     const double top_z = scene.table.top_center_m.z();
     for (const auto& [plane_z, id] :
          {std::pair{0.0, kStencilFloor}, std::pair{top_z, kStencilTop}}) {
+      // only the balls whose shadow on this receiver can reach the region
+      const int receiver = id == kStencilFloor ? 0 : 1;
       bool any = false;
+      for (size_t b = 0; b < scene.balls.size() && !any; ++b) {
+        any = snapshot.balls[b].position_m.z() > plane_z && Touches(snapshot, b, receiver, region);
+      }
+      if (!any) continue;
+      // the stencil pass needs coverage only: no lighting, and one face of the flattened sphere
+      // (its faces towards and away from the light each tile the same shadow polygon, and the
+      // first fragment at a pixel moves its stencil off `id`, so the second never counted)
       glDisable(GL_DEPTH_TEST);
+      glDisable(GL_LIGHTING);
+      glEnable(GL_CULL_FACE);
+      glCullFace(GL_BACK);
       glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
       glStencilFunc(GL_EQUAL, id, 0xff);
       glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
       for (size_t b = 0; b < scene.balls.size(); ++b) {
         const Eigen::Vector3d c = snapshot.balls[b].position_m;
         if (c.z() <= plane_z) continue;
-        any = true;
         const double r = scene.balls[b].radius_m;
         // column-major: x' = x - dx/dz (z - h), y' = y - dy/dz (z - h), z' = h
         const double kx = dir.x() / dir.z(), ky = dir.y() / dir.z();
@@ -294,8 +337,10 @@ void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
         DrawSphere(SphereLevel(c, r));
         glPopMatrix();
       }
+      glDisable(GL_CULL_FACE);
+      glEnable(GL_LIGHTING);
       glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-      if (any) {
+      {
         glStencilFunc(GL_EQUAL, id + 1, 0xff);
         glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
         glDisable(GL_LIGHT0);
@@ -317,7 +362,10 @@ void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
   }
   glDisable(GL_STENCIL_TEST);
   glDisable(GL_SCISSOR_TEST);
-  glFinish();
+  // read back only the region (glFinish would copy the whole colour buffer to `buffer`)
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(region.x0, height - region.y1, region.x1 - region.x0, region.y1 - region.y0, GL_RGBA,
+               kPixelType, readback.data());
 }
 
 namespace {
@@ -330,10 +378,12 @@ std::mutex& ContextMutex() {
 void Create(Impl& s, const scene::SceneModel& scene, double max_sphere_edge_px) {
   s.scene = scene;
   s.max_sphere_edge_px = max_sphere_edge_px;
+  s.view = footprint::View::Of(s.scene);
   const auto& cam = scene.camera;
   s.width = cam.width_px;
   s.height = cam.height_px;
   s.buffer.assign(static_cast<size_t>(s.width) * s.height * 4, 0);
+  s.readback.assign(s.buffer.size(), 0);
   // brightest possible surface value must stay <= 1 in GL colours
   double brightest = 0;
   auto consider = [&](const scene::Appearance& a) {
@@ -372,6 +422,13 @@ void Create(Impl& s, const scene::SceneModel& scene, double max_sphere_edge_px) 
       }
     }
   }
+  s.SetFixedState();
+  glGenBuffers(1, &s.sphere_buffer);
+  glBindBuffer(GL_ARRAY_BUFFER, s.sphere_buffer);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.sphere.size() * sizeof(float)),
+               s.sphere.data(), GL_STATIC_DRAW);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  EVTRAJ_CHECK(glGetError() == GL_NO_ERROR, "OSMesa renderer: cannot create the sphere buffer");
 }
 
 void* ModuleCreate(const scene::SceneModel* scene, double max_sphere_edge_px, std::string* error) {
@@ -410,11 +467,11 @@ bool ModuleDraw(void* context, const scene::SceneSnapshot* snapshot, const Pixel
     return false;
   }
   const float back = static_cast<float>(s.scene.lighting.exposure / s.scale / kPixelMax);
+  const int rw = region->x1 - region->x0;
   for (int y = region->y0; y < region->y1; ++y) {
     const size_t row = static_cast<size_t>(y) * s.width;
-    for (int x = region->x0; x < region->x1; ++x) {
-      luminance[row + x] = s.buffer[4 * (row + x)] * back;
-    }
+    const Pixel* src = s.readback.data() + 4 * static_cast<size_t>(region->y1 - 1 - y) * rw;
+    for (int x = 0; x < rw; ++x) luminance[row + region->x0 + x] = src[4 * x] * back;
   }
   return true;
 }

@@ -17,6 +17,25 @@ inline double CheckerFactor(const scene::Appearance& a, double u, double v) {
   return (cell & 1) ? a.checker_contrast : 1.0;
 }
 
+// Normalised undistorted coordinates of a distorted pixel (fixed-point iteration, as OpenCV's
+// undistortPoints).
+inline Eigen::Vector2d Undistort(const scene::CameraModel& cam, double u, double v) {
+  const double xd = (u - cam.cx_px) / cam.fx_px;
+  const double yd = (v - cam.cy_px) / cam.fy_px;
+  const auto& d = cam.distortion;
+  if (d[0] == 0 && d[1] == 0 && d[2] == 0 && d[3] == 0 && d[4] == 0) return {xd, yd};
+  double x = xd, y = yd;
+  for (int it = 0; it < 50; ++it) {
+    const double r2 = x * x + y * y;
+    const double radial = 1 + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
+    const double dx = 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
+    const double dy = d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
+    x = (xd - dx) / radial;
+    y = (yd - dy) / radial;
+  }
+  return {x, y};
+}
+
 // Unit vector from a surface towards the light.
 inline Eigen::Vector3d ToLight(const scene::Lighting& lighting) {
   return -lighting.direction.normalized();

@@ -26,6 +26,9 @@
 #include "evtraj/scene/scene.h"
 
 namespace evtraj::emulator {
+namespace footprint {
+class DistortedTiles;
+}
 
 // Thread-safety: a renderer holds its frame buffers (and OSMesa its GL context), so one instance
 // serves one thread at a time; render in parallel with one renderer per thread (as `emulate
@@ -55,16 +58,21 @@ class Renderer {
 
  private:
   void CheckSizes(const scene::SceneSnapshot& snapshot, std::span<float> luminance) const;
+  // BallFootprint, and with lens distortion the pixels whose rays can meet the ball's bounds.
+  PixelRect Footprint(const Eigen::Vector3d& c, double r);
   void Remember(const scene::SceneSnapshot& snapshot, std::span<float> luminance);
 
   const float* last_buffer_ = nullptr;
   std::vector<Eigen::Vector3d> last_positions_;
+  // built by the first Footprint of a distorted camera
+  std::shared_ptr<const footprint::DistortedTiles> tiles_;
 };
 
 // The pixels a ball (centre c, radius r, metres) and its shadows on the floor and the table top
-// can cover in the scene's camera, with a 2 px margin, clipped to the image. The whole image
-// when that cannot be bounded by projecting boxes (lens distortion, a ball near or behind the
-// camera plane).
+// can cover in the scene's camera, with a 2 px margin, clipped to the image: the exact image
+// bounds of the sphere and of its shadow ellipses, without a shadow that falls off the table top
+// or on floor hidden by the table. The whole image when that cannot be bounded (lens distortion,
+// a ball near or behind the camera plane); renderers bound distorted cameras themselves.
 PixelRect BallFootprint(const scene::SceneModel& scene, const Eigen::Vector3d& c, double r);
 
 enum class RendererKind { kOsmesa, kAnalytic };
