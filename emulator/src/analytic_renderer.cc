@@ -112,14 +112,24 @@ void AnalyticRenderer::DrawRegion(const scene::SceneSnapshot& snapshot, std::spa
     std::copy_n(lit_.begin() + row_begin(y), row_len, luminance.begin() + row_begin(y));
   }
 
+  // the part of the region a ball's test can pass in (the others keep the static image)
+  const auto within = [&](const PixelRect& r) {
+    const PixelRect c{std::max(r.x0, region.x0), std::max(r.y0, region.y0),
+                      std::min(r.x1, region.x1), std::min(r.y1, region.y1)};
+    return c.empty() ? PixelRect{} : c;
+  };
+
   // shadows on the planar receivers
   for (size_t b = 0; b < scene_.balls.size(); ++b) {
     const Eigen::Vector3f c = snapshot.balls[b].position_m.cast<float>();
     const float r = static_cast<float>(scene_.balls[b].radius_m);
     const bool over_floor = c.z() > floor_z;
     const bool over_top = c.z() > top_z;
-    for (int y = region.y0; y < region.y1; ++y) {
-      for (size_t i = row_begin(y), end = i + row_len; i < end; ++i) {
+    const PixelRect part =
+        within(ShadowPixels(snapshot.balls[b].position_m, scene_.balls[b].radius_m));
+    for (int y = part.y0; y < part.y1; ++y) {
+      const size_t begin = static_cast<size_t>(y) * w + part.x0;
+      for (size_t i = begin, end = begin + (part.x1 - part.x0); i < end; ++i) {
         const Surface s = surface_[i];
         if ((s == Surface::kFloor && over_floor) || (s == Surface::kTableTop && over_top)) {
           if (InBallShadow(hit_[i], c, r, to_light)) luminance[i] = ambient_[i];
@@ -139,8 +149,11 @@ void AnalyticRenderer::DrawRegion(const scene::SceneSnapshot& snapshot, std::spa
     const float directional = albedo * static_cast<float>(light.directional_intensity);
     const Eigen::Vector3f oc = eye - c;
     const float oc2 = oc.squaredNorm() - r * r;
-    for (int y = region.y0; y < region.y1; ++y) {
-      for (size_t i = row_begin(y), end = i + row_len; i < end; ++i) {
+    const PixelRect part =
+        within(SpherePixels(snapshot.balls[b].position_m, scene_.balls[b].radius_m));
+    for (int y = part.y0; y < part.y1; ++y) {
+      const size_t begin = static_cast<size_t>(y) * w + part.x0;
+      for (size_t i = begin, end = begin + (part.x1 - part.x0); i < end; ++i) {
         const float half_b = oc.dot(ray_[i]);
         const float disc = half_b * half_b - oc2;
         if (disc < 0) continue;

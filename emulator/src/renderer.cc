@@ -34,15 +34,27 @@ void Renderer::Render(const scene::SceneSnapshot& snapshot, std::span<float> lum
   Remember(snapshot, luminance);
 }
 
-PixelRect Renderer::Footprint(const Eigen::Vector3d& c, double r) {
+PixelRect Renderer::Bound(const Eigen::Vector3d& c, double r, int what) {
   const auto& cam = scene().camera;
+  const PixelRect whole{0, 0, cam.width_px, cam.height_px};
   const footprint::View view = footprint::View::Of(scene());
-  if (!view.distorted) return BallFootprint(scene(), c, r);
+  footprint::ImageBox box;
+  const bool bounded = what == 2    ? view.AddBall(c, r, &box)
+                       : what == -1 ? view.AddSphere(c, r, &box)
+                                    : view.AddShadow(c, r, what, &box);
+  if (!bounded) return whole;
+  if (!view.distorted) return box.Pixels(cam.width_px, cam.height_px);
   // a distorted camera: map the undistorted bound to pixels through the rays' tiles
   if (!tiles_) tiles_ = std::make_shared<const footprint::DistortedTiles>(cam);
-  footprint::ImageBox box;
-  if (!view.AddBall(c, r, &box)) return {0, 0, cam.width_px, cam.height_px};
   return tiles_->Pixels(box);
+}
+
+PixelRect Renderer::Footprint(const Eigen::Vector3d& c, double r) { return Bound(c, r, 2); }
+
+PixelRect Renderer::SpherePixels(const Eigen::Vector3d& c, double r) { return Bound(c, r, -1); }
+
+PixelRect Renderer::ShadowPixels(const Eigen::Vector3d& c, double r) {
+  return Bound(c, r, 0).United(Bound(c, r, 1));
 }
 
 PixelRect Renderer::RenderChanged(const scene::SceneSnapshot& snapshot,

@@ -55,11 +55,18 @@ class Renderer {
   // into the whole-frame `luminance`; the pixels outside are left as they are.
   virtual void DrawRegion(const scene::SceneSnapshot& snapshot, std::span<float> luminance,
                           const PixelRect& region) = 0;
+  // The pixels where the ball (centre c, radius r) itself, or its shadows, can be seen (with
+  // the footprint's margin; the whole image when that cannot be bounded): a renderer need not
+  // test a pixel outside them.
+  PixelRect SpherePixels(const Eigen::Vector3d& c, double r);
+  PixelRect ShadowPixels(const Eigen::Vector3d& c, double r);
 
  private:
   void CheckSizes(const scene::SceneSnapshot& snapshot, std::span<float> luminance) const;
   // BallFootprint, and with lens distortion the pixels whose rays can meet the ball's bounds.
   PixelRect Footprint(const Eigen::Vector3d& c, double r);
+  // What = -1: the sphere, 0/1: its shadow on the floor/table top, 2: the sphere and both.
+  PixelRect Bound(const Eigen::Vector3d& c, double r, int what);
   void Remember(const scene::SceneSnapshot& snapshot, std::span<float> luminance);
 
   const float* last_buffer_ = nullptr;
