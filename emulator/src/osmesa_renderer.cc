@@ -41,6 +41,10 @@ const osmesa_module::Api& LoadModule() {
   static std::mutex mutex;
   std::lock_guard lock(mutex);
   if (const auto* api = g_api.load(std::memory_order_acquire)) return *api;
+  // llvmpipe rasterises on this thread unless the user chose otherwise: `emulate --threads`
+  // parallelises over trajectories, and llvmpipe's own threads cost 1.2x the CPU seconds on the
+  // 1 kHz chain (bench/README.md)
+  setenv("LP_NUM_THREADS", "0", 0);
   std::string tried;
   for (const std::string& path : ModuleCandidates()) {
     const bool bare = path.find('/') == std::string::npos;

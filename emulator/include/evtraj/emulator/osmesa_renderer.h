@@ -6,7 +6,8 @@
 // The GL code lives in a separately linked module, libevtraj_osmesa.so, loaded (dlopen) by the
 // first OsmesaRenderer: programs that do not render never load OSMesa and LLVM. It is looked
 // for in $EVTRAJ_OSMESA_MODULE (a file), beside the running executable, where the build put it,
-// then on the loader's search path.
+// then on the loader's search path. Loading sets LP_NUM_THREADS=0 (llvmpipe draws on the calling
+// thread) unless it is set already.
 #pragma once
 
 #include <array>
