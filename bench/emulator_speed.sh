@@ -87,7 +87,7 @@ if [[ $what == *info* ]]; then
   if [[ ! -d $peer ]]; then
     cp -r ../shared/peers/expelliarmus "$peer"
     chmod -R u+w "$peer"
-    gcc -O2 -shared -fPIC -o "$peer/expelliarmus/expelliarmus$(python3-config --extension-suffix)" "$peer"/expelliarmus/src/*.c
+    gcc -O2 -shared -fPIC -o "$peer/expelliarmus/expelliarmus$(/usr/bin/python3-config --extension-suffix)" "$peer"/expelliarmus/src/*.c
   fi
   rm -f "$work/info.evtraj" "$work/info.peer"
   for ((k = 0; k < rounds; k++)); do
