@@ -39,13 +39,19 @@ std::string TinyConfig(int epochs, const std::string& recorded = R"({"enabled": 
   })";
 }
 
-TEST(Study, RunsEndToEndAndReusesItsStages) {
-  const fs::path root = fs::temp_directory_path() / "evtraj_study_test";
+// A fresh scratch folder for one test (removed first) and quiet options writing into it.
+StudyOptions ScratchOptions(const fs::path& root) {
   fs::remove_all(root);
   StudyOptions options;
   options.cache_dir = root / "cache";
   options.results_dir = root / "results";
   options.quiet = true;
+  return options;
+}
+
+TEST(Study, RunsEndToEndAndReusesItsStages) {
+  const fs::path root = fs::temp_directory_path() / "evtraj_study_test";
+  const StudyOptions options = ScratchOptions(root);
 
   const BenchConfig config = ParseBenchConfig(TinyConfig(3), "tiny.json", root);
   const json first = RunStudy(config, options);
@@ -86,11 +92,7 @@ TEST(Study, RunsEndToEndAndReusesItsStages) {
 TEST(Study, DatasetSeedsTrainEachRunOnEachDataSet) {
   const fs::path root =
       fs::temp_directory_path() / ("evtraj_study_datasets_" + std::to_string(getpid()));
-  fs::remove_all(root);
-  StudyOptions options;
-  options.cache_dir = root / "cache";
-  options.results_dir = root / "results";
-  options.quiet = true;
+  const StudyOptions options = ScratchOptions(root);
   // One data set (seed 3, as dataset.seed): the plain study's figures.
   const json one = RunStudy(ParseBenchConfig(TinyConfig(2), "tiny.json", root), options);
   json two_config = json::parse(TinyConfig(2));
@@ -122,11 +124,7 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EVTRAJ_REQUIRE_SHARED("recorded/trajectories");
   const fs::path root =
       fs::temp_directory_path() / ("evtraj_study_recorded_" + std::to_string(getpid()));
-  fs::remove_all(root);
-  StudyOptions options;
-  options.cache_dir = root / "cache";
-  options.results_dir = root / "results";
-  options.quiet = true;
+  const StudyOptions options = ScratchOptions(root);
   const std::string recorded = R"({"enabled": true, "path": ")" +
                                (testing::SharedDir() / "recorded/trajectories").string() + R"("})";
   const json r = RunStudy(ParseBenchConfig(TinyConfig(3, recorded), "tiny.json", root), options);
