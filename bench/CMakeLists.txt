@@ -47,6 +47,8 @@ evtraj_code_hash(stage_windows ${CMAKE_CURRENT_SOURCE_DIR}/study/src/run_windows
 evtraj_code_hash(stage_learn ${CMAKE_CURRENT_SOURCE_DIR}/study/src/learn_stages.cc
                  ${CMAKE_CURRENT_SOURCE_DIR}/study/src/score.cc)
 evtraj_code_hash(stage_endpoint ${CMAKE_CURRENT_SOURCE_DIR}/study/src/endpoint_stages.cc)
+evtraj_code_hash(stage_pretrain ${CMAKE_CURRENT_SOURCE_DIR}/study/src/pause_pretrain.cc
+                 ${CMAKE_CURRENT_SOURCE_DIR}/study/src/pause_pretrain.h)
 evtraj_code_hash_generate(${CMAKE_CURRENT_BINARY_DIR}/code_hash_table.cc)
 add_custom_target(evtraj_build_info
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/build_info.cc -DROOT=${PROJECT_SOURCE_DIR}
@@ -77,6 +79,7 @@ add_library(evtraj_study_driver
   study/src/slurm.cc
   study/src/data_stages.cc
   study/src/learn_stages.cc
+  study/src/pause_pretrain.cc
   study/src/run_windows.cc
   study/src/stage_util.cc
   study/src/study.cc

@@ -520,6 +520,9 @@ void SimToRealMarkdown(const BenchConfig& config, const json& results, std::ostr
         {"trained_on_synthetic", "trained on synthetic"},
         {"trained_on_synthetic_plus_recorded", "trained on synthetic + recorded"},
         {"pretrained_synthetic_finetuned_recorded", "synthetic pretrain → recorded fine-tune"},
+        {"ensemble_trained_on_recorded", "trained on recorded, mean of the training seeds' models"},
+        {"ensemble_pause_pretrained_finetuned",
+         "synthetic pretrain with tracker pauses → recorded fine-tune, mean over the seeds"},
         {"constant_velocity", "constant velocity (no training)"},
         {"ballistic", "ballistic + bounce (fitted on the fold's recorded training throws)"}};
     for (const auto& [key, name] : models) {

@@ -27,6 +27,7 @@
 #include "evtraj/core/util/progress.h"
 #include "evtraj/core/util/quantile.h"
 #include "evtraj/study/code_hash.h"
+#include "pause_pretrain.h"
 #include "report.h"
 #include "stages.h"
 
@@ -315,6 +316,8 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   if (!recorded.empty()) {
     results["sim_to_real"] = SimToReal(context, done.at(main_run.Label()), recorded_hash,
                                        main_windows, &timings, &comparisons);
+    AddPauseRows(context, tracked, done.at(main_run.Label()), recorded_hash, main_windows,
+                 &results["sim_to_real"], &timings, &comparisons);
     results["recorded_fig5a"] = RecordedSweep(context, recorded, recorded_hash, &timings);
     CompareSpatialFixed("recorded Fig. 5a (k-fold)",
                         Fig5aLabel(config, "spatial", config.windows.sweep_d_px, recorded),
