@@ -69,6 +69,15 @@ Seq2SeqShape StudyShape(const TrainingConfig& c, const RunSpec& run) {
   return shape;
 }
 
+// "<what>-<k>": a member's checkpoint and model suffix (appended, not operator+: GCC 12's
+// -Wrestrict misfires on const char* + std::string&&).
+std::string MemberSuffix(const char* what, size_t k) {
+  std::string s = what;
+  s += '-';
+  s += std::to_string(k);
+  return s;
+}
+
 // The mean of the models' predictions on `set`, scored as every stage scores one model.
 json ScoreEnsemble(const BenchConfig& c, const std::vector<Seq2SeqModel>& models,
                    const WindowSet& set) {
@@ -175,8 +184,8 @@ StageOutput PauseFineTuneStage(const StageContext& context,
     std::vector<Seq2SeqModel> tuned, scratch;
     json record = json::array();
     for (size_t k = 0; k < seeds.size(); ++k) {
-      const std::string part = "-" + std::to_string(k);
-      TrainOptions t = StudyTrainOptions(context, key_copy, seeds[k], "-finetune" + part);
+      const std::string part = MemberSuffix("", k);
+      TrainOptions t = StudyTrainOptions(context, key_copy, seeds[k], MemberSuffix("-finetune", k));
       t.adam.learning_rate = kPauseFineTuneLearningRate;
       if (c.recorded.finetune_epochs > 0) t.epochs = c.recorded.finetune_epochs;
       t.fine_tune = true;
@@ -200,9 +209,9 @@ StageOutput PauseFineTuneStage(const StageContext& context,
       record.push_back(r);
     }
     for (size_t k = 0; k < seeds.size(); ++k) {
-      const std::string part = "-" + std::to_string(k);
-      fs::remove_all(
-          StudyTrainOptions(context, key_copy, seeds[k], "-finetune" + part).checkpoint_dir);
+      const std::string part = MemberSuffix("", k);
+      fs::remove_all(StudyTrainOptions(context, key_copy, seeds[k], MemberSuffix("-finetune", k))
+                         .checkpoint_dir);
       fs::remove_all(StudyTrainOptions(context, key_copy, seeds[k], part).checkpoint_dir);
     }
     // validation spatial RMSE of each ensemble (what a recipe is chosen on; never the test part)
