@@ -178,6 +178,17 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
     EXPECT_NE(report.find(row["missing"].get<std::string>()), std::string::npos);
   }
   EXPECT_GT(diagnosed, 0);
+  // With tracker pauses on (recorded.finetune.pauses), the two ensemble rows appear beside the
+  // others, each scored on the same recorded throws, and a one-seed "ensemble" of recorded-only
+  // models is the recorded-only model itself.
+  json paused = json::parse(TinyConfig(3, recorded));
+  paused["recorded"]["finetune"]["pauses"] = {{"per_throw", 1.5}};
+  const json p = RunStudy(ParseBenchConfig(paused.dump(), "tiny.json", root), options);
+  for (const char* row : {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"})
+    EXPECT_TRUE(finite_positive(p["sim_to_real"][row])) << row;
+  EXPECT_EQ(p["sim_to_real"]["ensemble_trained_on_recorded"]["spatial_rmse_px"],
+            p["sim_to_real"]["trained_on_recorded"]["spatial_rmse_px"]);
+  EXPECT_FALSE(r["sim_to_real"].contains("ensemble_trained_on_recorded"));  // off by default
   fs::remove_all(root);
 }
 

@@ -191,6 +191,17 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
       if (c.recorded.finetune_learning_rates.empty())
         t.BadMessage(t.PathOf("learning_rates"), "give at least one learning rate");
       t.Int("epochs", 0, 100000, &c.recorded.finetune_epochs);
+      {
+        Fields pauses = t.ObjectOrEmpty("pauses");
+        pauses.Number("per_throw", Interval{0, 100}, &c.recorded.finetune_pauses_per_throw);
+        pauses.Number("min_ms", Interval{0, 1e5, true}, &c.recorded.finetune_pause_min_ms);
+        pauses.Number("max_ms", Interval{0, 1e5, true}, &c.recorded.finetune_pause_max_ms);
+        if (c.recorded.finetune_pause_max_ms < c.recorded.finetune_pause_min_ms)
+          pauses.BadMessage(pauses.PathOf("max_ms"), "max_ms must be >= min_ms");
+        pauses.Number("learning_rate", Interval{0, 1, true},
+                      &c.recorded.finetune_pause_learning_rate);
+        pauses.Finish();
+      }
       t.Finish();
     }
     c.recorded.path = Resolve(base_dir, c.recorded.path_text);
@@ -300,7 +311,12 @@ json BenchConfig::ToJson() const {
         {"validation_fraction", recorded.validation_fraction},
         {"finetune",
          {{"learning_rates", recorded.finetune_learning_rates},
-          {"epochs", recorded.finetune_epochs}}}}},
+          {"epochs", recorded.finetune_epochs},
+          {"pauses",
+           {{"per_throw", recorded.finetune_pauses_per_throw},
+            {"min_ms", recorded.finetune_pause_min_ms},
+            {"max_ms", recorded.finetune_pause_max_ms},
+            {"learning_rate", recorded.finetune_pause_learning_rate}}}}}}},
       {"statistics",
        {{"resamples", statistics.resamples},
         {"level", statistics.level},

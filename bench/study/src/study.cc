@@ -29,6 +29,7 @@
 #include "evtraj/core/util/quantile.h"
 #include "evtraj/study/code_hash.h"
 #include "evtraj/study/fidelity_diagnosis.h"
+#include "pause_pretrain.h"
 #include "report.h"
 #include "stages.h"
 
@@ -423,6 +424,8 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   if (!recorded.empty()) {
     results["sim_to_real"] = SimToReal(first_context, done.at(main_run.Label()), recorded_hash,
                                        main_windows, &timings, &comparisons);
+    AddPauseRows(first_context, tracked, done.at(main_run.Label()), recorded_hash, main_windows,
+                 &results["sim_to_real"], &timings, &comparisons);
     results["recorded_fig5a"] = RecordedSweep(first_context, recorded, recorded_hash, &timings);
     CompareSpatialFixed("recorded Fig. 5a (k-fold)",
                         Fig5aLabel(config, "spatial", config.windows.sweep_d_px, recorded),

@@ -150,6 +150,19 @@ struct RecordedConfig {
   // depends on how close the synthetic data is, so it is measured, not assumed.
   std::vector<double> finetune_learning_rates = {0.01, 0.003, 0.001};
   int finetune_epochs = 0;
+  // Pretraining with tracker pauses (bench/study/src/pause_pretrain.cc): the recorded tracker
+  // pauses (ball slow, stalled at the image edge: dT of 10-600 ms) where ours never does, and a
+  // network pretrained without pauses, normalised by the synthetic dT spread (~1 ms), breaks on
+  // them. One synthetic pretraining per training seed on tracks with pauses inserted (Poisson
+  // `pauses_per_throw` per throw, log-uniform in [pause_min_ms, pause_max_ms], the ball still),
+  // each fine-tuned on the fold at `pause_learning_rate`; the row is their mean prediction, beside
+  // the same-size ensemble trained on recorded only. 0 pauses (the default) = no such rows: they
+  // cost a pretraining per seed and a fine-tune per seed and fold, and their gain is measured on
+  // 3 of 5 default folds only so far.
+  double finetune_pauses_per_throw = 0;
+  double finetune_pause_min_ms = 10;
+  double finetune_pause_max_ms = 500;
+  double finetune_pause_learning_rate = 0.001;
 };
 
 // End-point prediction (issue 16; bench/study/src/endpoint_stages.cc): where and when the ball
