@@ -39,6 +39,19 @@ Track AnalyticTrack(const std::array<double, kThrowParams>& q,
   return out;
 }
 
+// A throw's parameters (start position and velocity, e and tangential loss per bounce) drawn from
+// the ranges the recovery tests use.
+std::array<double, kThrowParams> RandomThrow(Rng& rng) {
+  std::array<double, kThrowParams> q{};
+  q[0] = rng.Uniform(0.5, 0.6), q[1] = rng.Uniform(-0.05, 0.05), q[2] = rng.Uniform(1.0, 1.12);
+  q[3] = rng.Uniform(-2.0, -1.5), q[4] = rng.Uniform(-0.03, 0.03), q[5] = rng.Uniform(-0.8, 0);
+  for (int k = 0; k < kModelBounces; ++k) {
+    q[6 + k] = rng.Uniform(0.75, 0.95);
+    q[6 + kModelBounces + k] = rng.Uniform(0.05, 0.2);
+  }
+  return q;
+}
+
 TEST(BounceModel, ProjectionMatchesTheSceneCamera) {
   scene::SceneModel s = DefaultScene();
   for (double roll_deg : {0.0, 2.5}) {
@@ -96,13 +109,7 @@ TEST(Calibrate, RecoversKnownParametersFromNoisySyntheticThrows) {
   std::vector<std::string> names;
   std::vector<std::array<double, kThrowParams>> truths;
   for (int i = 0; i < 12; ++i) {
-    std::array<double, kThrowParams> q{};
-    q[0] = rng.Uniform(0.5, 0.6), q[1] = rng.Uniform(-0.05, 0.05), q[2] = rng.Uniform(1.0, 1.12);
-    q[3] = rng.Uniform(-2.0, -1.5), q[4] = rng.Uniform(-0.03, 0.03), q[5] = rng.Uniform(-0.8, 0);
-    for (int k = 0; k < kModelBounces; ++k) {
-      q[6 + k] = rng.Uniform(0.75, 0.95);
-      q[6 + kModelBounces + k] = rng.Uniform(0.05, 0.2);
-    }
+    const std::array<double, kThrowParams> q = RandomThrow(rng);
     truths.push_back(q);
     tracks.push_back(AnalyticTrack(q, truth_cam, c, 0.9, 0.3, rng));
     names.push_back("synthetic_" + std::to_string(i));
@@ -157,13 +164,7 @@ TEST(Calibrate, RecoversTheTrackerWindowFromNoisySyntheticThrows) {
   std::vector<std::string> names;
   std::vector<std::array<double, kThrowParams>> truths;
   for (int i = 0; i < 10; ++i) {
-    std::array<double, kThrowParams> q{};
-    q[0] = rng.Uniform(0.5, 0.6), q[1] = rng.Uniform(-0.05, 0.05), q[2] = rng.Uniform(1.0, 1.12);
-    q[3] = rng.Uniform(-2.0, -1.5), q[4] = rng.Uniform(-0.03, 0.03), q[5] = rng.Uniform(-0.8, 0);
-    for (int k = 0; k < kModelBounces; ++k) {
-      q[6 + k] = rng.Uniform(0.75, 0.95);
-      q[6 + kModelBounces + k] = rng.Uniform(0.05, 0.2);
-    }
+    const std::array<double, kThrowParams> q = RandomThrow(rng);
     Track t;
     for (double time = 0; time <= 0.9; time += 0.004) {
       double u, v;
