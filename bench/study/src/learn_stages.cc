@@ -79,6 +79,8 @@ BallisticOptions FitBallistic(const WindowSet& train, double restitution, json* 
   return b;
 }
 
+}  // namespace
+
 // The training options of a stage; checkpoints live outside the stage directory, which an
 // interrupted stage empties, so an interrupted training resumes from its last epoch.
 TrainOptions ToTrainOptions(const StageContext& context, const StageKey* key, uint64_t seed) {
@@ -105,6 +107,8 @@ Seq2SeqShape ModelShape(const TrainingConfig& c, const RunSpec& run) {
   shape.decoder = ParseDecoderInput(c.decoder);
   return shape;
 }
+
+namespace {
 
 Seq2SeqModel NewModel(const TrainingConfig& c, const RunSpec& run) {
   Seq2SeqModel model;

@@ -36,37 +36,12 @@ json PausesJson(const PauseOptions& p) {
   return {{"per_throw", p.per_throw}, {"min_ms", p.min_ms}, {"max_ms", p.max_ms}};
 }
 
-// The study's training options (as learn_stages.cc's), checkpointed outside the stage folder so
-// an interrupted stage resumes.
-TrainOptions StudyTrainOptions(const StageContext& context, const StageKey& key, uint64_t seed,
-                               const std::string& part) {
-  const TrainingConfig& c = context.config->training;
-  TrainOptions t;
-  t.epochs = c.epochs;
-  t.batch_windows = c.batch;
-  t.adam.learning_rate = c.learning_rate;
-  t.seed = seed;
-  t.threads = c.threads;
-  t.checkpoint_dir = context.cache->root() / "checkpoints" / (key.stage + "-" + key.hash + part);
-  t.resume = true;
-  t.quiet = context.quiet;
+// The study's training options (ToTrainOptions) with member `part`'s own checkpoint.
+TrainOptions MemberTrainOptions(const StageContext& context, const StageKey& key, uint64_t seed,
+                                const std::string& part) {
+  TrainOptions t = ToTrainOptions(context, &key, seed);
+  t.checkpoint_dir += part;
   return t;
-}
-
-TrainOptions KeyTrainOptions(const StageContext& context, uint64_t seed) {
-  TrainOptions t = StudyTrainOptions(context, {}, seed, "");
-  t.checkpoint_dir.clear();
-  t.resume = false;
-  return t;
-}
-
-Seq2SeqShape StudyShape(const TrainingConfig& c, const RunSpec& run) {
-  Seq2SeqShape shape;
-  shape.hidden_size = c.hidden;
-  shape.w_in = run.w_in;
-  shape.w_out = run.w_out;
-  shape.decoder = ParseDecoderInput(c.decoder);
-  return shape;
 }
 
 // "<what>-<k>": a member's checkpoint and model suffix (appended, not operator+: GCC 12's
@@ -132,11 +107,11 @@ StageOutput PausePretrainStage(const StageContext& context, const StageOutput& t
   const PauseOptions pauses = PausesOf(c);
   json options = RunOptionsJson(c, w.run);
   options["pauses"] = PausesJson(pauses);
-  options["train"] = KeyTrainOptions(context, seed);
-  options["model"] = StudyShape(c.training, w.run);
+  options["train"] = ToTrainOptions(context, nullptr, seed);
+  options["model"] = ModelShape(c.training, w.run);
   StageKey key = KeyOf("pause_pretrain", RunInputsJson(tracked.key.hash, recorded_hash),
                        std::move(options), kPauseCode);
-  const TrainOptions train = StudyTrainOptions(context, key, seed, "");
+  const TrainOptions train = ToTrainOptions(context, &key, seed);
   return RunCached(context, std::move(key), [&](const fs::path& dir) {
     std::vector<Track> paused;
     paused.reserve(w.sampled.size());
@@ -144,7 +119,7 @@ StageOutput PausePretrainStage(const StageContext& context, const StageOutput& t
       paused.push_back(AddTrackerPauses(w.sampled[i], pauses, DeriveSeed(seed, i, kPauseStream)));
     const Dataset dataset = BuildDataset(paused, SyntheticDataset(c, w.run));
     Seq2SeqModel model;
-    model.shape = StudyShape(c.training, w.run);
+    model.shape = ModelShape(c.training, w.run);
     const TrainSummary trained = Train(dataset.train, dataset.validation, train, &model);
     SaveModel(model, dir / "model");
     fs::remove_all(train.checkpoint_dir);
@@ -175,7 +150,7 @@ StageOutput PauseFineTuneStage(const StageContext& context,
   options["learning_rate"] = c.recorded.finetune_pause_learning_rate;
   options["finetune_epochs"] = c.recorded.finetune_epochs;
   json trains = json::array();
-  for (uint64_t s : seeds) trains.push_back(KeyTrainOptions(context, s));
+  for (uint64_t s : seeds) trains.push_back(ToTrainOptions(context, nullptr, s));
   options["train"] = trains;
   options["statistics"] = c.ToJson()["statistics"];
   StageKey key = KeyOf("pause_finetune", std::move(inputs), std::move(options), kPauseCode);
@@ -188,7 +163,8 @@ StageOutput PauseFineTuneStage(const StageContext& context,
     json record = json::array();
     for (size_t k = 0; k < seeds.size(); ++k) {
       const std::string part = MemberSuffix("", k);
-      TrainOptions t = StudyTrainOptions(context, key_copy, seeds[k], MemberSuffix("-finetune", k));
+      TrainOptions t =
+          MemberTrainOptions(context, key_copy, seeds[k], MemberSuffix("-finetune", k));
       t.adam.learning_rate = c.recorded.finetune_pause_learning_rate;
       if (c.recorded.finetune_epochs > 0) t.epochs = c.recorded.finetune_epochs;
       t.fine_tune = true;
@@ -202,9 +178,9 @@ StageOutput PauseFineTuneStage(const StageContext& context,
         scratch.push_back(LoadModel(recorded_fold.dir / "model"));
       } else {
         Seq2SeqModel fresh;
-        fresh.shape = StudyShape(c.training, w.run);
-        const TrainSummary r2 = Train(d.train, d.validation,
-                                      StudyTrainOptions(context, key_copy, seeds[k], part), &fresh);
+        fresh.shape = ModelShape(c.training, w.run);
+        const TrainSummary r2 = Train(
+            d.train, d.validation, MemberTrainOptions(context, key_copy, seeds[k], part), &fresh);
         SaveModel(fresh, dir / ("model_recorded" + part));
         r["recorded"] = TrainingToJson(r2);
         scratch.push_back(std::move(fresh));
@@ -213,9 +189,9 @@ StageOutput PauseFineTuneStage(const StageContext& context,
     }
     for (size_t k = 0; k < seeds.size(); ++k) {
       const std::string part = MemberSuffix("", k);
-      fs::remove_all(StudyTrainOptions(context, key_copy, seeds[k], MemberSuffix("-finetune", k))
+      fs::remove_all(MemberTrainOptions(context, key_copy, seeds[k], MemberSuffix("-finetune", k))
                          .checkpoint_dir);
-      fs::remove_all(StudyTrainOptions(context, key_copy, seeds[k], part).checkpoint_dir);
+      fs::remove_all(MemberTrainOptions(context, key_copy, seeds[k], part).checkpoint_dir);
     }
     // validation spatial RMSE of each ensemble (what a recipe is chosen on; never the test part)
     auto validation_px = [&](const std::vector<Seq2SeqModel>& models) {

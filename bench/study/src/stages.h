@@ -16,6 +16,8 @@
 #include <string_view>
 #include <vector>
 
+#include "evtraj/core/learn/seq2seq_model.h"
+#include "evtraj/core/learn/trainer.h"
 #include "evtraj/core/learn/windows.h"
 #include "evtraj/core/track/sampler.h"
 #include "evtraj/core/track/track.h"
@@ -139,6 +141,12 @@ nlohmann::json RunInputsJson(const std::string& tracks_hash, const std::string& 
 nlohmann::json RunOptionsJson(const BenchConfig& config, const RunSpec& run);
 
 // ---- learning: trainings, baselines, sim-to-real ----
+
+// A stage's training options from training.* (seed `seed`); with `key`, checkpointed outside the
+// stage directory (which an interrupted stage empties) so that an interrupted training resumes.
+TrainOptions ToTrainOptions(const StageContext& context, const StageKey* key, uint64_t seed);
+// The LSTM's shape for `run` (training.hidden and decoder, the run's w_in and w_out).
+Seq2SeqShape ModelShape(const TrainingConfig& c, const RunSpec& run);
 
 StageKey TrainKey(const BenchConfig& config, const StageKey& tracked,
                   const std::string& recorded_hash, const RunSpec& run, uint64_t seed);
