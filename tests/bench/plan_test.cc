@@ -167,6 +167,43 @@ TEST(Plan, LocalJobsGiveThePlainRunsFigures) {
   EXPECT_THROW(RunPlanLocally(config, scratch.Options("jobs", 3), 0), Error);
 }
 
+// Complete stages of `stage` in the cache.
+int CompleteStages(const fs::path& cache, const std::string& stage) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(cache / stage))
+    n += e.is_directory() && fs::exists(e.path() / "complete.json");
+  return n;
+}
+
+TEST(Plan, EveryDataSetIsTasksAndTheAggregateTrainsNothing) {
+  Scratch scratch("datasets");
+  json j = json::parse(TinyConfig(8, false));
+  j["dataset"]["seeds"] = {3, 4};
+  const BenchConfig config = ParseBenchConfig(j.dump(), "tiny.json", "/");
+  const json plain = RunStudy(config, scratch.Options("plain"));
+
+  const StudyPlan plan = MakePlan(config, 2);
+  ASSERT_EQ(plan.Job("data").tasks.size(), 4u);  // 2 data sets x 2 shards
+  ASSERT_EQ(plan.Job("collect").tasks.size(), 2u);
+  ASSERT_EQ(plan.Job("train").tasks.size(), 8u);  // 4 runs per data set
+  EXPECT_EQ(plan.Job("data").tasks[3].rfind("data set 4: shard 1/2", 0), 0u)
+      << FormatPlan(plan);
+  EXPECT_EQ(plan.Job("train").tasks[4].rfind("data set 4: ", 0), 0u) << FormatPlan(plan);
+
+  const StudyOptions sharded = scratch.Options("sharded", 2);
+  for (const char* job : {"data", "collect", "train"})
+    for (int t = static_cast<int>(plan.Job(job).tasks.size()) - 1; t >= 0; --t)
+      RunPlanTask(config, sharded, job, t);
+  for (int t = 0; t < 8; ++t) EXPECT_TRUE(PlanTaskComplete(config, sharded, "train", t)) << t;
+  const int trained = CompleteStages(sharded.cache_dir, "train");
+  EXPECT_EQ(trained, CompleteStages(scratch.Options("plain").cache_dir, "train"));
+  RunPlanTask(config, sharded, "aggregate", 0);
+  EXPECT_EQ(CompleteStages(sharded.cache_dir, "train"), trained);  // all trained by tasks
+  EXPECT_EQ(CompleteStages(sharded.cache_dir, "track"), 2);
+  const json results = json::parse(ReadFile(sharded.results_dir / "results.json"));
+  EXPECT_EQ(Figures(results), Figures(plain));
+}
+
 TEST(Slurm, ArraySpecCompressesRuns) {
   EXPECT_EQ(ArraySpec({0, 1, 2, 5, 7, 8}), "0-2,5,7-8");
   EXPECT_EQ(ArraySpec({3}), "3");

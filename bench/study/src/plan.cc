@@ -40,15 +40,46 @@ bool WindowSweepOnly(const RunSlot& slot) {
   return slot.figure == "fig4a" || slot.figure == "fig4b";
 }
 
-// The train job's tasks in order: each run of TrainSlots once per seed it is trained with.
+// The study's data sets, one per dataset seed, each with the config its stages are keyed by
+// (the study's own, study.cc: BenchConfig::ForDatasetSeed).
+std::vector<BenchConfig> DataSetConfigs(const BenchConfig& config) {
+  std::vector<BenchConfig> sets;
+  for (uint64_t seed : config.dataset.AllSeeds()) sets.push_back(config.ForDatasetSeed(seed));
+  return sets;
+}
+
+// "data set 7: " before a task's text when the study has several data sets.
+std::string DataSetPrefix(const BenchConfig& config, size_t set) {
+  const std::vector<uint64_t> seeds = config.dataset.AllSeeds();
+  return seeds.size() > 1 ? "data set " + std::to_string(seeds[set]) + ": " : "";
+}
+
+// Data task i is shard i % shards of data set i / shards.
+struct DataTask {
+  size_t set;
+  int shard;
+};
+DataTask DataTaskOf(int task, int shards) {
+  return {static_cast<size_t>(task / shards), task % shards};
+}
+
+int64_t ShardThrows(const BenchConfig& config, int shard, int shards) {
+  return (config.dataset.throws - shard + shards - 1) / shards;
+}
+
+// The train job's tasks in order: per data set, each run of TrainSlots once per seed it is
+// trained with.
 struct TrainTask {
+  size_t set;
   RunSlot slot;
   uint64_t seed;
 };
 std::vector<TrainTask> TrainTasks(const BenchConfig& config) {
   std::vector<TrainTask> tasks;
-  for (const RunSlot& slot : TrainSlots(config))
-    for (uint64_t seed : config.RunSeeds(WindowSweepOnly(slot))) tasks.push_back({slot, seed});
+  for (size_t set = 0; set < config.dataset.AllSeeds().size(); ++set)
+    for (const RunSlot& slot : TrainSlots(config))
+      for (uint64_t seed : config.RunSeeds(WindowSweepOnly(slot)))
+        tasks.push_back({set, slot, seed});
   return tasks;
 }
 
@@ -80,7 +111,7 @@ struct TrainInputs {
   std::string recorded_hash = "none";
 };
 
-TrainInputs LoadTrainInputs(Context& c) {
+TrainInputs LoadTrainInputs(const Context& c) {
   const StageKey track_key = TrackKey(c.config, SimulateKey(c.config));
   EVTRAJ_CHECK(c.cache.IsComplete(track_key), "train: the track stage ", track_key.hash,
                " is not complete in ", c.cache.root(), "; run the collect job first");
@@ -94,7 +125,17 @@ TrainInputs LoadTrainInputs(Context& c) {
   return in;
 }
 
-// Throws emulated so far in data shard `shard` (each throw's .json is written last).
+// The run a train task trains: Fig. 5a windows come from the first data set's mean rates, as in
+// the study (study.cc RunSweep), so every data set trains the same run.
+RunSpec TrainRun(const BenchConfig& config, const StudyOptions& options, const TrainTask& task,
+                 const TrainInputs& in) {
+  if (task.set == 0 || !task.slot.same_time_span) return ResolveSlot(config, task.slot, in.tracks);
+  const Context first(DataSetConfigs(config)[0], options);
+  return ResolveSlot(first.config, task.slot, LoadTrainInputs(first).tracks);
+}
+
+// Throws emulated so far in data shard `shard` of the data set `config` (each throw's .json is
+// written last).
 int64_t ShardThrowsEmulated(const BenchConfig& config, const StudyOptions& options, int shard,
                             int shards) {
   const BenchConfig c = WithThreads(config, options.threads);
@@ -131,19 +172,25 @@ StudyPlan MakePlan(const BenchConfig& config, int shards) {
   StudyPlan plan;
   plan.config_name = config.name;
   plan.shards = shards;
+  const size_t sets = config.dataset.AllSeeds().size();
   PlanJob data{"data", {}, {}};
-  for (int k = 0; k < shards; ++k) {
-    const int64_t n = (config.dataset.throws - k + shards - 1) / shards;
-    data.tasks.push_back("shard " + std::to_string(k) + "/" + std::to_string(shards) + ": " +
-                         std::to_string(n) + " throws simulated, " +
-                         (config.emulation.enabled ? "emulated and tracked" : "projected"));
+  PlanJob collect{"collect", {}, {"data"}};
+  for (size_t set = 0; set < sets; ++set) {
+    for (int k = 0; k < shards; ++k) {
+      data.tasks.push_back(DataSetPrefix(config, set) + "shard " + std::to_string(k) + "/" +
+                           std::to_string(shards) + ": " +
+                           std::to_string(ShardThrows(config, k, shards)) + " throws simulated, " +
+                           (config.emulation.enabled ? "emulated and tracked" : "projected"));
+    }
+    collect.tasks.push_back(DataSetPrefix(config, set) +
+                            "link the shards into the track stage, tracker errors");
   }
   plan.jobs.push_back(data);
-  plan.jobs.push_back(
-      {"collect", {"link the shards into the track stage, tracker errors"}, {"data"}});
+  plan.jobs.push_back(collect);
   PlanJob train{"train", {}, {"collect"}};
   for (const TrainTask& t : TrainTasks(config))
-    train.tasks.push_back(SlotText(t.slot) + ", seed " + std::to_string(t.seed));
+    train.tasks.push_back(DataSetPrefix(config, t.set) + SlotText(t.slot) + ", seed " +
+                          std::to_string(t.seed));
   plan.jobs.push_back(train);
   plan.jobs.push_back({"aggregate",
                        {std::string(config.recorded.enabled ? "sim-to-real training, " : "") +
@@ -180,20 +227,24 @@ void RunPlanTask(const BenchConfig& config, const StudyOptions& options, const s
   EVTRAJ_CHECK(options.shards >= 1, "plan task: the plan's shard count is needed (--shards N)");
   const StudyPlan plan = MakePlan(config, options.shards);
   CheckTask(plan, job, task);
-  Context c(config, options);
+  const std::vector<BenchConfig> sets = DataSetConfigs(config);
   if (job == "data") {
-    RunDataShard(c.stage, task, options.shards);
+    const DataTask t = DataTaskOf(task, options.shards);
+    Context c(sets[t.set], options);
+    RunDataShard(c.stage, t.shard, options.shards);
   } else if (job == "collect") {
+    Context c(sets[static_cast<size_t>(task)], options);
     TrackStage(c.stage, SimulateStage(c.stage));
   } else if (job == "train") {
-    const auto [slot, seed] = TrainTasks(c.config)[static_cast<size_t>(task)];
+    const TrainTask t = TrainTasks(config)[static_cast<size_t>(task)];
+    Context c(sets[t.set], options);
     const TrainInputs in = LoadTrainInputs(c);
-    const RunSpec spec = ResolveSlot(c.config, slot, in.tracks);
+    const RunSpec spec = TrainRun(config, options, t, in);
     // A Fig. 5a run whose windows equal a run known up front is that run's task (if that run
     // is trained with this seed: a Fig. 4-only run may have fewer).
-    if (slot.same_time_span) {
-      for (const TrainTask& other : TrainTasks(c.config)) {
-        if (!other.slot.same_time_span && other.seed == seed &&
+    if (t.slot.same_time_span) {
+      for (const TrainTask& other : TrainTasks(config)) {
+        if (!other.slot.same_time_span && other.set == t.set && other.seed == t.seed &&
             other.slot.spec.Label() == spec.Label()) {
           if (!options.quiet)
             std::fprintf(stderr, "train task %d: %s is trained by another task\n", task,
@@ -203,7 +254,7 @@ void RunPlanTask(const BenchConfig& config, const StudyOptions& options, const s
       }
     }
     TrainStage(c.stage, in.tracked, in.recorded_hash,
-               SampleAndWindow(c.config, in.tracks, in.recorded, spec), seed);
+               SampleAndWindow(c.config, in.tracks, in.recorded, spec), t.seed);
   } else {
     RunStudy(config, options);
   }
@@ -215,17 +266,24 @@ bool PlanTaskComplete(const BenchConfig& config, const StudyOptions& options,
   CheckTask(plan, job, task);
   StudyOptions quiet = options;
   quiet.quiet = true;
-  Context c(config, quiet);
-  const StageKey track_key = TrackKey(c.config, SimulateKey(c.config));
-  if (job == "data")
-    return c.cache.IsComplete(track_key) || DataShardComplete(c.stage, task, options.shards);
-  if (job == "collect") return c.cache.IsComplete(track_key);
+  const std::vector<BenchConfig> sets = DataSetConfigs(config);
+  auto tracked = [&](size_t set) {
+    const Context c(sets[set], quiet);
+    return c.cache.IsComplete(TrackKey(c.config, SimulateKey(c.config)));
+  };
+  if (job == "data") {
+    const DataTask t = DataTaskOf(task, options.shards);
+    Context c(sets[t.set], quiet);
+    return tracked(t.set) || DataShardComplete(c.stage, t.shard, options.shards);
+  }
+  if (job == "collect") return tracked(static_cast<size_t>(task));
   if (job == "train") {
-    if (!c.cache.IsComplete(track_key)) return false;
+    const TrainTask t = TrainTasks(config)[static_cast<size_t>(task)];
+    if (!tracked(t.set) || !tracked(0)) return false;
+    const Context c(sets[t.set], quiet);
     const TrainInputs in = LoadTrainInputs(c);
-    const auto [slot, seed] = TrainTasks(c.config)[static_cast<size_t>(task)];
     return c.cache.IsComplete(TrainKey(c.config, in.tracked.key, in.recorded_hash,
-                                       ResolveSlot(c.config, slot, in.tracks), seed));
+                                       TrainRun(config, quiet, t, in), t.seed));
   }
   return false;
 }
@@ -251,15 +309,18 @@ json RunPlanLocally(const BenchConfig& config, const StudyOptions& options, int 
     std::thread monitor;
     if (job.name == "data" && config.emulation.enabled && !options.quiet && !remaining.empty()) {
       monitor = std::thread([&] {
+        const std::vector<BenchConfig> sets = DataSetConfigs(config);
         auto count = [&] {
           int64_t done = 0;
-          for (int t : remaining) done += ShardThrowsEmulated(config, options, t, plan.shards);
+          for (int t : remaining) {
+            const DataTask d = DataTaskOf(t, plan.shards);
+            done += ShardThrowsEmulated(sets[d.set], options, d.shard, plan.shards);
+          }
           return done;
         };
         const int64_t before = count();
         int64_t total = 0;
-        for (int t : remaining)
-          total += (config.dataset.throws - t + plan.shards - 1) / plan.shards;
+        for (int t : remaining) total += ShardThrows(config, t % plan.shards, plan.shards);
         Progress throws("plan data: emulate", total - before, "throws", false);
         int64_t seen = before;
         while (!joined) {
@@ -327,11 +388,12 @@ std::string FormatPlanStatus(const BenchConfig& config, const StudyOptions& opti
     out << "\n";
     // A data shard in progress: how many of its throws are emulated.
     if (job.name == "data" && config.emulation.enabled) {
+      const std::vector<BenchConfig> sets = DataSetConfigs(config);
       for (int t : pending) {
-        const int64_t total = (config.dataset.throws - t + plan.shards - 1) / plan.shards;
-        out << "             shard " << t << ": "
-            << ShardThrowsEmulated(config, options, t, plan.shards) << "/" << total
-            << " throws emulated\n";
+        const DataTask d = DataTaskOf(t, plan.shards);
+        out << "             " << DataSetPrefix(config, d.set) << "shard " << d.shard << ": "
+            << ShardThrowsEmulated(sets[d.set], options, d.shard, plan.shards) << "/"
+            << ShardThrows(config, d.shard, plan.shards) << " throws emulated\n";
       }
     }
   }

@@ -2,6 +2,9 @@
 //   data      N tasks: throws i % N == k simulated, emulated and tracked (one shard each)
 //   collect   1 task:  the shards linked into the track stage, tracker errors over all throws
 //   train     M tasks: one training + evaluation per run of the sweep (main, Fig. 4, Fig. 5a)
+//                      and training seed
+// (data, collect and train once per data set of dataset.seeds: data task i is shard i % N of
+// data set i / N),
 //   aggregate 1 task:  sim-to-real, rates, report and plots into results/<config>/
 // each job starting when the previous one has succeeded. Every task writes only its own stage
 // directory of the cache, so tasks of a job run concurrently, a finished task is never redone and
