@@ -212,6 +212,23 @@ ThrowDistribution ReadThrow(Fields f) {
         ReadTruncatedNormal(f.Object("bounce_tangential_loss"), -1, 1,
                             "the fraction of horizontal velocity lost at each bounce");
   }
+  if (f.Has("release")) {
+    t.has_release = true;
+    Fields r = f.Object("release");
+    auto& x = t.release;
+    x.probability = r.Number("probability", Between(0, 1), "share of throws held before release");
+    x.approach_ms =
+        r.Number("approach_ms", Between(0, 1000), "time the hand brings the ball in, ms");
+    x.approach_speed_fraction =
+        r.Number("approach_speed_fraction", Between(0, 1),
+                 "speed the ball comes in with, as a fraction of its launch speed");
+    x.hold_min_ms = r.Number("hold_min_ms", Between(0.001, 10'000), "shortest hold, ms");
+    x.hold_max_ms = r.Number("hold_max_ms", Between(0.001, 10'000), "longest hold, ms");
+    EVTRAJ_CHECK(x.hold_min_ms <= x.hold_max_ms, r.source(), ": ", r.PathOf("hold_min_ms"),
+                 ": found ", x.hold_min_ms, " > hold_max_ms ", x.hold_max_ms,
+                 ", expected hold_min_ms <= hold_max_ms");
+    r.Finish();
+  }
   t.min_bounces =
       static_cast<int>(f.Integer("min_bounces", 0, 1000, "fewest accepted table bounces in view"));
   t.max_bounces = static_cast<int>(

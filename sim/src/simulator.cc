@@ -4,6 +4,7 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 
 #include "evtraj/core/util/error.h"
@@ -237,6 +238,63 @@ double DrawFittedBounce(const scene::FittedThrows& f, const scene::FittedThrow& 
 }
 }  // namespace
 
+namespace {
+
+// Ball i's row at t_us: its pose and its projection into the scene's camera.
+BallState StateAt(const SceneModel& scene, size_t i, int64_t t_us, const Eigen::Vector3d& position,
+                  const Eigen::Vector3d& velocity, const Eigen::Quaterniond& orientation) {
+  BallState s;
+  s.t_us = t_us;
+  s.ball = static_cast<int>(i);
+  s.position_m = position;
+  s.velocity_mps = velocity;
+  s.orientation = orientation;
+  const scene::Projection p = scene::Project(scene.camera, s.position_m);
+  s.u_px = p.u_px;
+  s.v_px = p.v_px;
+  s.in_view = p.in_view;
+  s.radius_px = scene::ApparentRadiusPx(scene.camera, s.position_m, scene.balls[i].radius_m);
+  return s;
+}
+
+// The release before the physics: its steps first, the physics' rows shifted after them.
+void PrependRelease(const SceneModel& scene, const ThrowState& throw_state,
+                    scene::GroundTruth* truth) {
+  const int64_t step_us = scene.physics.step_us;
+  const BallThrow& first = throw_state.front();
+  for (const BallThrow& b : throw_state)
+    EVTRAJ_CHECK(b.approach_us == first.approach_us && b.hold_us == first.hold_us,
+                 "SimulateThrow: the balls of a throw have different releases");
+  const int64_t approach_steps = (first.approach_us + step_us / 2) / step_us;
+  const int64_t steps = approach_steps + (first.hold_us + step_us / 2) / step_us;
+  if (steps == 0) return;
+  const size_t nb = throw_state.size();
+  std::vector<BallState> rows;
+  rows.reserve(static_cast<size_t>(steps) * nb + truth->rows.size());
+  const double approach_s = static_cast<double>(approach_steps * step_us) * 1e-6;
+  for (int64_t step = 0; step < steps; ++step) {
+    // time left until the ball comes to rest at its start position (in integers: exactly 0 then)
+    const double left_s =
+        static_cast<double>(std::max<int64_t>(0, (approach_steps - step) * step_us)) * 1e-6;
+    for (size_t i = 0; i < nb; ++i) {
+      const BallThrow& b = throw_state[i];
+      const Eigen::Vector3d dir =
+          b.velocity_mps.norm() > 0 ? b.velocity_mps.normalized() : Eigen::Vector3d::Zero();
+      // uniform deceleration from approach_speed_mps to 0 over the approach
+      const double speed = approach_s > 0 ? b.approach_speed_mps * left_s / approach_s : 0.0;
+      rows.push_back(StateAt(scene, i, step * step_us, b.position_m - dir * (speed * left_s / 2),
+                             dir * speed, truth->rows[i].orientation));
+    }
+  }
+  for (BallState& s : truth->rows) {
+    s.t_us += steps * step_us;
+    rows.push_back(s);
+  }
+  truth->rows = std::move(rows);
+}
+
+}  // namespace
+
 ThrowState DrawThrow(const SceneModel& scene, Rng& rng) {
   const scene::ThrowDistribution& d = scene.throw_distribution;
   auto draw = [&rng](const scene::Range3& r) {
@@ -275,6 +333,16 @@ ThrowState DrawThrow(const SceneModel& scene, Rng& rng) {
                 ? DrawFittedBounce(f, *picked[i], &scene::FittedThrow::tangential_loss, f.loss_mean,
                                    f.loss_std, d.bounce_tangential_loss, k, rng)
                 : DrawTruncated(d.bounce_tangential_loss, rng));
+    }
+  }
+  if (d.has_release) {
+    const auto& r = d.release;
+    const bool held = rng.Uniform() < r.probability;
+    const double hold_ms = std::exp(rng.Uniform(std::log(r.hold_min_ms), std::log(r.hold_max_ms)));
+    for (BallThrow& b : out) {
+      b.approach_us = std::llround(r.approach_ms * 1000);
+      b.hold_us = held ? std::llround(hold_ms * 1000) : 0;
+      b.approach_speed_mps = r.approach_speed_fraction * b.velocity_mps.norm();
     }
   }
   return out;
@@ -320,17 +388,9 @@ SimulatedThrow SimulateThrow(const SceneModel& scene, const ThrowState& throw_st
       const btRigidBody& body = world.ball(i);
       const btTransform& T = body.getWorldTransform();
       const btQuaternion q = T.getRotation();
-      BallState s;
-      s.t_us = step * step_us;
-      s.ball = static_cast<int>(i);
-      s.position_m = FromBt(T.getOrigin());
-      s.velocity_mps = FromBt(body.getLinearVelocity());
-      s.orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
-      const scene::Projection p = scene::Project(scene.camera, s.position_m);
-      s.u_px = p.u_px;
-      s.v_px = p.v_px;
-      s.in_view = p.in_view;
-      s.radius_px = scene::ApparentRadiusPx(scene.camera, s.position_m, scene.balls[i].radius_m);
+      BallState s =
+          StateAt(scene, i, step * step_us, FromBt(T.getOrigin()), FromBt(body.getLinearVelocity()),
+                  Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()));
 
       // contacts begin on the step after one without the solver pushing
       BallTrack& tr = tracks[i];
@@ -358,6 +418,7 @@ SimulatedThrow SimulateThrow(const SceneModel& scene, const ThrowState& throw_st
     }
     if (all_done || step >= max_steps) break;
   }
+  PrependRelease(scene, throw_state, &out.truth);
   return out;
 }
 

@@ -186,8 +186,7 @@ TEST(Plan, EveryDataSetIsTasksAndTheAggregateTrainsNothing) {
   ASSERT_EQ(plan.Job("data").tasks.size(), 4u);  // 2 data sets x 2 shards
   ASSERT_EQ(plan.Job("collect").tasks.size(), 2u);
   ASSERT_EQ(plan.Job("train").tasks.size(), 8u);  // 4 runs per data set
-  EXPECT_EQ(plan.Job("data").tasks[3].rfind("data set 4: shard 1/2", 0), 0u)
-      << FormatPlan(plan);
+  EXPECT_EQ(plan.Job("data").tasks[3].rfind("data set 4: shard 1/2", 0), 0u) << FormatPlan(plan);
   EXPECT_EQ(plan.Job("train").tasks[4].rfind("data set 4: ", 0), 0u) << FormatPlan(plan);
 
   const StudyOptions sharded = scratch.Options("sharded", 2);

@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
 #include <vector>
 
 #include "../shared_data.h"
 #include "evtraj/core/track/tracker.h"
+#include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/rng.h"
 #include "evtraj/emulator/emulation.h"
 #include "evtraj/scene/scene.h"
@@ -73,6 +76,55 @@ TEST(TrackerOnEmulated, FollowsTheProjectedBallOnDefaultSceneThrows) {
   EXPECT_LT(p95, 8.0);
   // The raw tracker output is a fast, asynchronous signal (paper: 357 Hz on real data).
   EXPECT_GT(points / duration_s, 150.0);
+}
+
+// Longest time between two consecutive tracker outputs while the ball is in view.
+int64_t LongestGapUs(const Track& track) {
+  int64_t gap = 0;
+  for (size_t i = 1; i < track.size(); ++i) gap = std::max(gap, track[i].t_us - track[i - 1].t_us);
+  return gap;
+}
+
+// A ball held still makes no events, so the centre-of-mass tracker of the recorded data pauses
+// by itself, as the recorded one does a few points into a throw (scene.h, release): nothing in
+// the pipeline inserts the pause.
+TEST(TrackerOnEmulated, AHeldBallPausesTheComTracker) {
+  nlohmann::json j = nlohmann::json::parse(
+      ReadFile(testing::SourceDir() / "scenes" / "icub_table_calibrated.json"));
+  const scene::SceneModel plain = scene::ParseScene(j.dump(), "plain.json");
+  j["throw_distribution"]["release"] = {{"probability", 1},
+                                        {"approach_ms", 40},
+                                        {"approach_speed_fraction", 0.5},
+                                        {"hold_min_ms", 250},
+                                        {"hold_max_ms", 250}};
+  const scene::SceneModel held = scene::ParseScene(j.dump(), "held.json");
+  emulator::EmulationOptions options;
+  options.renderer = emulator::RendererKind::kAnalytic;
+  options.pixel.seed = 3;
+  TrackerOptions com;
+  com.kind = TrackerKind::kCenterOfMass;
+  for (int64_t index : {0, 1}) {
+    const Track without =
+        TrackEvents(emulator::EmulateTrajectory(
+                        plain, sim::SimulateTrajectory(plain, 5, index).result.truth, options)
+                        .events,
+                    com)
+            .track;
+    const Track with =
+        TrackEvents(emulator::EmulateTrajectory(
+                        held, sim::SimulateTrajectory(held, 5, index).result.truth, options)
+                        .events,
+                    com)
+            .track;
+    ASSERT_GT(without.size(), 50u);
+    ASSERT_GT(with.size(), 50u);
+    std::printf(
+        "throw %lld: longest COM tracker gap %.1f ms without a release, %.1f ms held 250 ms\n",
+        static_cast<long long>(index), LongestGapUs(without) * 1e-3, LongestGapUs(with) * 1e-3);
+    EXPECT_LT(LongestGapUs(without), 30'000) << "throw " << index;
+    EXPECT_GT(LongestGapUs(with), 200'000) << "throw " << index;
+    EXPECT_LT(LongestGapUs(with), 300'000) << "throw " << index;
+  }
 }
 
 }  // namespace

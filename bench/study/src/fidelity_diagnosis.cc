@@ -35,6 +35,10 @@ constexpr int64_t kSideNearUs = 12'000;
 constexpr int64_t kSideFarUs = 70'000;
 // A gap between two points longer than this is a dropout of the tracker.
 constexpr int64_t kGapUs = 10'000;
+// The first points of a track, where the recorded hand holds the ball before the throw; and a
+// pause there longer than this is a hold.
+constexpr double kEntryShare = 0.15;
+constexpr double kHoldMs = 30;
 
 std::vector<double> Finite(const std::vector<double>& x) {
   std::vector<double> out;
@@ -486,6 +490,38 @@ json DiagnoseJitter(const Sets& s, const FidelityDiagnosisOptions& o) {
             {"jitter_across", QuantityJson(across, "px")}}}};
 }
 
+// Pauses at the entry (a hand holding the ball) and later (the ball stalling at the border).
+json DiagnosePause(const Sets& s, const FidelityDiagnosisOptions& o) {
+  const DiagnosisQuantity entry =
+      Compare(s, PerTrack(&TrackMeasure::entry_pause_ms), o, o.seed + 41);
+  const DiagnosisQuantity later =
+      Compare(s, PerTrack(&TrackMeasure::later_pause_ms), o, o.seed + 42);
+  auto held = [](const std::vector<TrackMeasure>& set) {
+    int n = 0;
+    for (const TrackMeasure& m : set) n += m.entry_pause_ms > kHoldMs;
+    return n;
+  };
+  const int ha = held(s.synthetic), hb = held(s.recorded);
+  std::string text = "longest pause in the first " + F(100 * kEntryShare, 0) + " % of points " +
+                     Clause("", entry, "ms", 1) + "; " + std::to_string(hb) + " of " +
+                     std::to_string(s.recorded.size()) + " recorded throws pause there > " +
+                     F(kHoldMs, 0) + " ms against " + std::to_string(ha) + " of " +
+                     std::to_string(s.synthetic.size()) + " synthetic";
+  text += Differs(entry, o.alpha) || hb * s.synthetic.size() > 2 * ha * s.recorded.size()
+              ? ": the hand holding the ball still before the throw (a scene's "
+                "throw_distribution.release)"
+              : ": the entry matches";
+  text += "; later " + Clause("", later, "ms", 1) +
+          (Differs(later, o.alpha) ? ": the ball stalling at the image edge, or the tracker "
+                                     "losing it there"
+                                   : "");
+  return {{"text", text},
+          {"entry_pause", QuantityJson(entry, "ms")},
+          {"later_pause", QuantityJson(later, "ms")},
+          {"held_recorded", hb},
+          {"held_synthetic", ha}};
+}
+
 }  // namespace
 
 void FidelityDiagnosisOptions::Validate() const {
@@ -522,6 +558,8 @@ TrackMeasure MeasureForDiagnosis(const Track& track, const FidelityDiagnosisOpti
     path += std::hypot(track[i].u_px - track[i - 1].u_px, track[i].v_px - track[i - 1].v_px);
     const int64_t dt = track[i].t_us - track[i - 1].t_us;
     if (dt > kGapUs) gaps += dt * 1e-6;
+    double& pause = i < kEntryShare * track.size() ? m.entry_pause_ms : m.later_pause_ms;
+    pause = std::max(pause, dt * 1e-3);
   }
   double smooth = 0;
   std::optional<TrackPoint> prev;
@@ -613,6 +651,8 @@ json DiagnoseFidelity(const std::vector<Track>& synthetic, const std::vector<Tra
       out[name] = DiagnoseGravity(s, o);
     else if (name.starts_with("jitter"))
       out[name] = DiagnoseJitter(s, o);
+    else if (name == "longest pause")
+      out[name] = DiagnosePause(s, o);
   }
   return out;
 }

@@ -47,7 +47,8 @@ json FidelityRow(const std::string& name, const std::string& unit,
 json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track>& recorded,
                        double d_px) {
   struct Set {
-    std::vector<double> duration, bounces, line, gravity, apex, jitter, raw_rate, raw_spacing;
+    std::vector<double> duration, bounces, line, gravity, apex, jitter, raw_rate, raw_spacing,
+        pause;
     std::map<std::string, std::vector<double>> spacing, cv, rate;
   };
   const double d = d_px;
@@ -64,6 +65,10 @@ json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track
       s.jitter.push_back(f.jitter_px);
       s.raw_rate.push_back(f.rate_hz);
       s.raw_spacing.push_back(f.spacing_px);
+      int64_t pause_us = 0;
+      for (size_t i = 1; i < t.size(); ++i)
+        pause_us = std::max(pause_us, t[i].t_us - t[i - 1].t_us);
+      s.pause.push_back(pause_us * 1e-3);
       for (SpatialMode mode : {SpatialMode::kCrossing, SpatialMode::kFirstPast}) {
         SamplerOptions o;
         o.strategy = SamplingStrategy::kSpatial;
@@ -99,6 +104,9 @@ json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track
                              "tracker update granularity (events per update, spatial delta)"));
   rows.push_back(FidelityRow("raw spacing", "px", a.raw_spacing, b.raw_spacing,
                              "tracker update granularity (events per update, spatial delta)"));
+  rows.push_back(FidelityRow("longest pause", "ms", a.pause, b.pause,
+                             "a still ball: held before the throw (throw_distribution.release) or "
+                             "stalling at the image edge"));
   for (const char* m : {"crossing", "first-past"}) {
     auto get = [&](const std::map<std::string, std::vector<double>>& x) {
       return x.count(m) ? x.at(m) : std::vector<double>{};

@@ -134,6 +134,22 @@ struct ThrowDistribution {
   // it did not measure borrow those of another fitted throw that did, else the truncated normal).
   bool has_fitted_throws = false;
   FittedThrows fitted_throws;
+  // Optional `release`: how the recorded throws begin. The hand brings the ball in along its launch
+  // direction, slowing down, and throws it, sometimes after holding it still: the recorded
+  // tracker's points spread out over the first ~50 ms of most throws, and in ~10 % of them it
+  // pauses for 50-500 ms (a still ball makes no events). Every throw first approaches its start
+  // position for approach_ms, decelerating uniformly from approach_speed_fraction x its launch
+  // speed to rest; with probability `probability` it then rests for a hold log-uniform in
+  // [hold_min_ms, hold_max_ms]; the physics (Bullet) starts after that. Drawn after every other
+  // number of the throw, so scenes without it draw as before.
+  bool has_release = false;
+  struct Release {
+    double probability = 0;
+    double approach_ms = 0;
+    double approach_speed_fraction = 0;
+    double hold_min_ms = 0;
+    double hold_max_ms = 0;
+  } release;
   // Accepted bounce counts on the table inside the field of view (paper: 2 or 3).
   int min_bounces = 2;
   int max_bounces = 3;

@@ -29,6 +29,13 @@ struct BallThrow {
   // friction off and applies the loss to the velocity at the step the bounce begins.
   std::vector<double> bounce_restitution;
   std::vector<double> bounce_tangential_loss;
+  // The release before the physics (scene.h, ThrowDistribution::release), the same for every
+  // ball of a throw: the ball comes in along its launch direction for approach_us, slowing
+  // uniformly from approach_speed_mps to rest at position_m, and is held there for hold_us (0:
+  // thrown as it comes to rest). Both 0: thrown at t = 0.
+  int64_t approach_us = 0;
+  int64_t hold_us = 0;
+  double approach_speed_mps = 0;
 };
 
 // Bounces drawn per ball when the scene has per-bounce distributions.
@@ -42,7 +49,8 @@ using ThrowState = std::vector<BallThrow>;
 // for each ball kDrawnBounces restitutions and then kDrawnBounces tangential losses (so scenes
 // without them draw exactly as before). With fitted_throws, each ball's position and velocity
 // are instead one fitted throw (a uniform pick) smoothed by 6 normals (scene.h, FittedThrows),
-// and its bounce coefficients follow that throw's measured ones.
+// and its bounce coefficients follow that throw's measured ones. A scene with a release then
+// draws whether the throw starts held and the hold (two uniforms, whatever the outcome).
 ThrowState DrawThrow(const scene::SceneModel& scene, Rng& rng);
 
 // When a ball is done. The trajectory ends when every ball is done or at
@@ -55,7 +63,8 @@ struct StopRules {
   bool out_of_view = true;
 };
 
-// A simulated throw: ground truth at every step (t = 0 is the throw) and contact counts.
+// A simulated throw: ground truth at every step (t = 0 is the throw, or the start of its
+// release, which then takes the first steps) and contact counts.
 struct SimulatedThrow {
   scene::GroundTruth truth;
   // Per ball: table bounces (contact begins), and those with the ball's centre in view.

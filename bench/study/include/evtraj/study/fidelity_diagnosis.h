@@ -90,6 +90,9 @@ struct TrackMeasure {
   double path_speed_pxps = 0, path_inflation = 0;
   // Share of the duration in gaps of more than 10 ms between points.
   double gap_share = 0;
+  // The longest gap between two points (ms) among the first 15 % of the points (where the
+  // recorded hand holds the ball before the throw) and among the rest.
+  double entry_pause_ms = 0, later_pause_ms = 0;
   // RMS of the 9-point quadratic Savitzky–Golay residual along and across the motion, px.
   double jitter_along_px = 0, jitter_across_px = 0;
   std::vector<ArcMeasure> arcs;

@@ -20,7 +20,8 @@ nlohmann::json FidelityRow(const std::string& name, const std::string& unit,
                            const std::vector<double>& recorded, const std::string& if_different);
 
 // {"rows": [...], "synthetic_trajectories", "recorded_trajectories"}: duration, bounces seen,
-// bounce line, gravity per arc, apex ratio, jitter, raw rate and spacing, and spacing, spacing CV
+// bounce line, gravity per arc, apex ratio, jitter, raw rate and spacing, the longest pause
+// between two tracker outputs, and spacing, spacing CV
 // and rate after spatial sampling at `d_px` (crossing and first-past). Tracks with fewer than 10
 // points are left out. Thread-safe (pure).
 nlohmann::json FidelityTableJson(const std::vector<Track>& synthetic,
