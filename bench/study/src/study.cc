@@ -421,7 +421,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
 
   // The paper's comparisons as paired tests over the same test throws.
   json comparisons = SyntheticComparisons(config, tracks, run_results);
-  if (!recorded.empty()) {
+  if (!recorded.empty() && config.recorded.cross_validation) {
     results["sim_to_real"] = SimToReal(first_context, done.at(main_run.Label()), recorded_hash,
                                        main_windows, &timings, &comparisons);
     AddPauseRows(first_context, tracked, done.at(main_run.Label()), recorded_hash, main_windows,
