@@ -180,6 +180,7 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     }
     f.String("path", {}, &c.recorded.path_text);
     f.Int("folds", 2, 70, &c.recorded.folds);
+    f.Bool("cross_validation", &c.recorded.cross_validation);
     f.Number("validation_fraction", Interval{0, 0.5, false}, &c.recorded.validation_fraction);
     {
       Fields t = f.ObjectOrEmpty("finetune");
@@ -285,6 +286,7 @@ json BenchConfig::ToJson() const {
        {{"enabled", recorded.mode == "auto" ? json("auto") : json(recorded.mode == "on")},
         {"path", recorded.path_text},
         {"folds", recorded.folds},
+        {"cross_validation", recorded.cross_validation},
         {"validation_fraction", recorded.validation_fraction},
         {"finetune",
          {{"learning_rates", recorded.finetune_learning_rates},

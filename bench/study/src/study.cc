@@ -320,7 +320,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   CompareSpatialFixed("synthetic Fig. 5a",
                       Fig5aLabel(config, "spatial", config.windows.sweep_d_px, tracks),
                       Fig5aLabel(config, "fixed", 5, tracks), run_results, config, &comparisons);
-  if (!recorded.empty()) {
+  if (!recorded.empty() && config.recorded.cross_validation) {
     results["sim_to_real"] = SimToReal(context, done.at(main_run.Label()), recorded_hash,
                                        main_windows, &timings, &comparisons);
     results["recorded_fig5a"] = RecordedSweep(context, recorded, recorded_hash, &timings);

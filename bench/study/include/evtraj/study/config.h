@@ -132,6 +132,10 @@ struct RecordedConfig {
   // k-fold cross-validation by throw on the recorded trajectories (k >= 2): every recorded throw
   // is tested once; recorded tables report mean ± std over folds.
   int folds = 5;
+  // false: the synthetic runs are still scored on every recorded throw, but the k-fold trainings
+  // on recorded throws (the sim-to-real table and the recorded Fig. 5a) are skipped; at the
+  // paper's scale they take longer than the whole synthetic sweep.
+  bool cross_validation = true;
   // Fraction of the recorded throws carved from each fold's training part for validation.
   double validation_fraction = 0.1;
   // Synthetic pretrain -> recorded fine-tune: Adam's candidate learning rates and the epochs
