@@ -71,9 +71,15 @@ TEST(Study, RunsEndToEndAndReusesItsStages) {
                         "fig3_trajectory.png", "fig5b_rate_over_time.png"})
     EXPECT_TRUE(fs::exists(options.results_dir / f)) << f;
 
-  // A rerun reuses every stage and gives the same numbers.
+  // A rerun reuses every stage and gives the same numbers, and no figure of an earlier config
+  // (this one has no Fig. 4 sweep and no recorded throws) survives.
+  for (const char* stale : {"fig4a_spatial.png", "fig5a_recorded.png"})
+    WriteFileAtomic(options.results_dir / stale, "stale");
   const json second = RunStudy(config, options);
   EXPECT_EQ(second["runs"], first["runs"]);
+  EXPECT_FALSE(fs::exists(options.results_dir / "fig4a_spatial.png"));
+  EXPECT_FALSE(fs::exists(options.results_dir / "fig5a_recorded.png"));
+  EXPECT_TRUE(fs::exists(options.results_dir / "fig5a_strategies.png"));
   auto complete_stages = [&] {
     size_t n = 0;
     for (const auto& s : StageCache(options.cache_dir).List()) n += s.complete ? 1 : 0;

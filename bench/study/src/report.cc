@@ -317,6 +317,17 @@ std::string RateTableMarkdown(const RateTableResult& table) {
 
 namespace {
 
+// Every figure a report may draw (WritePlots, EndPointPlots) is removed first: a figure this
+// config does not draw (no Fig. 4 sweep, no recorded folds) must not survive from an earlier run.
+void RemoveFigures(const fs::path& results_dir) {
+  static const char* const kFigures[] = {
+      "table1_rates.png",    "fig4a_spatial.png",           "fig4a_temporal.png",
+      "fig4b_spatial.png",   "fig4b_temporal.png",          "fig5a_strategies.png",
+      "sim_vs_recorded.png", "fig5a_recorded.png",          "fig5b_rate_over_time.png",
+      "fig3_trajectory.png", "endpoint_to_go_recorded.png", "endpoint_to_go_synthetic.png"};
+  for (const char* name : kFigures) fs::remove(results_dir / name);
+}
+
 // The PNG figures: Table 1, Fig. 4a/b, Fig. 5a (synthetic and recorded), Fig. 5b, Fig. 3 and the
 // synthetic-vs-recorded overlay.
 void WritePlots(const BenchConfig& config, const StudyResults& results, const ReportInputs& inputs,
@@ -597,6 +608,7 @@ void TimingsMarkdown(const BenchConfig& config, const StudyResults& results,
 
 void WriteReport(const BenchConfig& config, const StudyResults& results, const ReportInputs& inputs,
                  const fs::path& results_dir) {
+  RemoveFigures(results_dir);
   WritePlots(config, results, inputs, results_dir);
   EndPointPlots(results, results_dir);
   std::ostringstream md;
