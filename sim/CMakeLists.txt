@@ -57,6 +57,7 @@ evtraj_code_hash(sim ${CMAKE_CURRENT_SOURCE_DIR}/include/evtraj/sim ${CMAKE_CURR
 find_package(Ceres REQUIRED)
 add_library(evtraj_calib
   src/calibrate.cc
+  src/tracker_bias.cc
 )
 add_library(evtraj::calib ALIAS evtraj_calib)
 target_include_directories(evtraj_calib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -65,4 +66,4 @@ target_link_libraries(evtraj_calib
   PUBLIC evtraj::scene evtraj::core Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE Ceres::ceres evtraj_warnings)
 evtraj_code_hash(calib ${CMAKE_CURRENT_SOURCE_DIR}/include/evtraj/calib
-                 ${CMAKE_CURRENT_SOURCE_DIR}/src/calibrate.cc)
+                 ${CMAKE_CURRENT_SOURCE_DIR}/src/calibrate.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/tracker_bias.cc)

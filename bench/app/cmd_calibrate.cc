@@ -34,6 +34,10 @@ struct CalibrateArgs {
   fs::path compare_tracks_dir;
   double compare_d_px = 2;
   std::string name;
+  fs::path tracker_bias_path;
+  fs::path tracker_bias_out_path;
+  std::vector<int> tracker_bias_cells;
+  std::vector<double> focal_bounds_px;
   calib::CalibrationOptions options;
 };
 
@@ -154,19 +158,36 @@ void Run(const CalibrateArgs& a) {
   EVTRAJ_CHECK(!a.out_path.empty(), "calibrate: --out is required (the calibrated scene file)");
   const std::string scene_text = ReadFile(a.scene_path);
   const scene::SceneModel scene = scene::ParseScene(scene_text, a.scene_path.string());
-  if (!a.options.quiet)
+  calib::CalibrationOptions options = a.options;
+  if (!a.tracker_bias_path.empty()) options.held_tracker_bias = calib::ReadTrackerBias(a.tracker_bias_path);
+  if (!a.tracker_bias_cells.empty()) {
+    options.tracker_bias_cells_u = a.tracker_bias_cells[0];
+    options.tracker_bias_cells_v = a.tracker_bias_cells[1];
+  }
+  if (!a.focal_bounds_px.empty()) {
+    options.focal_min_px = a.focal_bounds_px[0];
+    options.focal_max_px = a.focal_bounds_px[1];
+  }
+  if (!options.quiet)
     std::fprintf(stderr, "calibrate: %zu recorded throws of %s, scene %s\n", tracks.size(),
                  a.recorded_dir.string().c_str(), a.scene_path.string().c_str());
-  const calib::CalibrationResult result = calib::Calibrate(scene, tracks, names, a.options);
-  const calib::FittedDistributions dist = calib::SummarizeFits(scene, result, a.options);
+  const calib::CalibrationResult result = calib::Calibrate(scene, tracks, names, options);
+  const calib::FittedDistributions dist = calib::SummarizeFits(scene, result, options);
   const std::string name = a.name.empty() ? scene.name + "_calibrated" : a.name;
   const std::string out_text = calib::CalibratedSceneJson(
-      scene_text, a.scene_path.string(), result, dist, name, a.options.write_fitted_throws);
+      scene_text, a.scene_path.string(), result, dist, name, options.write_fitted_throws);
   // the written scene must load
   scene::ParseScene(out_text, a.out_path.string());
   WriteFileAtomic(a.out_path, out_text);
-  const nlohmann::ordered_json report = calib::ReportToJson(result, dist, a.options);
+  const nlohmann::ordered_json report = calib::ReportToJson(result, dist, options);
   if (!a.report_path.empty()) WriteFileAtomic(a.report_path, report.dump(2) + "\n");
+  // a fitted tracker bias goes to its own file beside the scene: it is the recorded tracker's,
+  // not the scene's
+  fs::path bias_out = a.tracker_bias_out_path;
+  if (options.fit_tracker_bias && bias_out.empty())
+    bias_out = fs::path(a.out_path).replace_extension(".tracker_bias.json");
+  if (!bias_out.empty() && result.tracker_bias.has_value())
+    WriteFileAtomic(bias_out, report["tracker_bias"].dump(2) + "\n");
 
   for (const calib::ThrowFit& f : result.throws) {
     if (!f.fitted) {
@@ -201,6 +222,16 @@ void Run(const CalibrateArgs& a) {
       dist.tangential_loss.stddev, dist.gravity_pxps2.mean, dist.gravity_pxps2.stddev,
       dist.min_bounces, dist.max_bounces, result.tracker_window_ms, a.out_path.string().c_str(),
       a.report_path.empty() ? "" : " and ", a.report_path.string().c_str());
+  if (result.tracker_bias.has_value()) {
+    const auto& b = result.tracker_bias_at_points;
+    std::printf(
+        "  tracker bias (%s, %d x %d cells, %d free parameters): at the fitted points RMS %.3f px, "
+        "du [%+.2f, %+.2f] px, dv [%+.2f, %+.2f] px; camera fx %.2f px, eye z %.4f m%s%s\n",
+        options.fit_tracker_bias ? "fitted" : "held", result.tracker_bias->cells_u(),
+        result.tracker_bias->cells_v(), b.free_parameters, b.rms_px, b.min_px[0], b.max_px[0],
+        b.min_px[1], b.max_px[1], result.camera_fitted[6], result.camera_fitted[2],
+        bias_out.empty() ? "" : "; wrote ", bias_out.string().c_str());
+  }
 }
 }  // namespace
 
@@ -261,6 +292,32 @@ void AddCalibrateCommand(CLI::App& app) {
   cmd->add_flag("--fit-principal-point", a->options.fit_principal_point,
                 "also fit the principal point (cx, cy) and the tangential distortion (p1, p2), "
                 "written to the scene's camera");
+  auto* fit_bias = cmd->add_flag(
+      "--fit-tracker-bias", a->options.fit_tracker_bias,
+      "fit the recorded tracker's static image-position bias: one smooth field b(u, v) (cubic "
+      "B-splines over the fitted points' box) added to every throw's model point, free of what "
+      "a camera change does to the image (no mean, linear trend, perspective or radial part over "
+      "the fitted points), written to --tracker-bias-out, never into the scene");
+  cmd->add_option("--tracker-bias-cells", a->tracker_bias_cells,
+                  "cells of the bias field along u and v (default 6 3)")
+      ->expected(2);
+  cmd->add_option("--tracker-bias-prior-px", a->options.tracker_bias_prior_px,
+                  "zero-mean prior sigma of each bias coefficient, px")
+      ->capture_default_str();
+  cmd->add_option("--tracker-bias-smooth-px", a->options.tracker_bias_smooth_px,
+                  "prior sigma of each second difference of neighbouring bias coefficients, px")
+      ->capture_default_str();
+  cmd->add_option("--tracker-bias", a->tracker_bias_path,
+                  "hold this bias field (a --tracker-bias-out file) instead of fitting one, e.g. "
+                  "with --fixed-camera on held-out throws")
+      ->check(CLI::ExistingFile)
+      ->excludes(fit_bias);
+  cmd->add_option("--tracker-bias-out", a->tracker_bias_out_path,
+                  "file for the fitted (or held) bias field (default with --fit-tracker-bias: "
+                  "OUT with extension .tracker_bias.json)");
+  cmd->add_option("--focal-bounds", a->focal_bounds_px,
+                  "bounds of the fitted focal length fx, px (LO HI)")
+      ->expected(2);
   cmd->add_flag(
       "--fixed-camera", [a](int64_t) { a->options.fit_camera = false; },
       "keep the scene's camera (fit throws only)");

@@ -65,16 +65,127 @@ struct PointResidual {
   const TrackerModel* tracker;
 };
 
+// The recorded tracker's bias field in the fit (CalibrationOptions): the field's grid, the basis
+// its parameters span (columns: coefficient vectors; the mode-free basis when fitted, the
+// identity when held) and the parameters.
+struct BiasTerm {
+  TrackerBiasField grid;
+  Eigen::MatrixXd basis;
+  Eigen::VectorXd params;
+  bool free = false;
+  TrackerBiasField Current() const {
+    TrackerBiasField f = grid;
+    f.set_coefficients(basis * params);
+    return f;
+  }
+};
+
+// PointResidual plus the bias field at the model point: r = m + b(m) - track point, where m is
+// the model point (ball, tracker window, hook). The field's Jacobian is its basis at m; the
+// other blocks' are PointResidual's, times (I + db/dm).
+class BiasedPointCost final : public ceres::CostFunction {
+ public:
+  BiasedPointCost(const Obs& o, const ModelConstants* c, const TrackerModel* m, const BiasTerm* b)
+      : inner_(new PointResidual(o, c, m)), obs_(o), bias_(b) {
+    set_num_residuals(2);
+    *mutable_parameter_block_sizes() = {kThrowParams, kCameraParams, 1, 2,
+                                        static_cast<int32_t>(b->basis.cols())};
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    static constexpr int kSizes[4] = {kThrowParams, kCameraParams, 1, 2};
+    double jq[2 * kThrowParams], jc[2 * kCameraParams], jw[2], jh[4];
+    double* inner_jacobians[4] = {jq, jc, jw, jh};
+    double r0[2];
+    if (jacobians == nullptr) {
+      if (!inner_.Evaluate(parameters, r0, nullptr)) return false;
+    } else {
+      for (int k = 0; k < 4; ++k)
+        if (jacobians[k] == nullptr) inner_jacobians[k] = nullptr;
+      if (!inner_.Evaluate(parameters, r0, inner_jacobians)) return false;
+    }
+    // the field's coefficients at the model point's 16 basis functions, per image axis
+    const TrackerBiasField::Weights w = bias_->grid.BasisAt(r0[0] + obs_.u_px, r0[1] + obs_.v_px);
+    const int n = bias_->grid.BasisSize();
+    const auto p = Eigen::Map<const Eigen::VectorXd>(parameters[4], bias_->basis.cols());
+    Eigen::Matrix2d G = Eigen::Matrix2d::Zero();
+    double b[2] = {0, 0};
+    for (int k = 0; k < 16; ++k) {
+      const double cu = bias_->basis.row(w.index[k]).dot(p);
+      const double cv = bias_->basis.row(n + w.index[k]).dot(p);
+      b[0] += w.w[k] * cu, b[1] += w.w[k] * cv;
+      G(0, 0) += w.du[k] * cu, G(0, 1) += w.dv[k] * cu;
+      G(1, 0) += w.du[k] * cv, G(1, 1) += w.dv[k] * cv;
+    }
+    residuals[0] = r0[0] + b[0];
+    residuals[1] = r0[1] + b[1];
+    if (jacobians == nullptr) return true;
+    for (int k = 0; k < 4; ++k) {
+      if (jacobians[k] == nullptr) continue;
+      const int m = kSizes[k];
+      for (int c = 0; c < m; ++c) {
+        const double a0 = inner_jacobians[k][c], a1 = inner_jacobians[k][m + c];
+        jacobians[k][c] = a0 + G(0, 0) * a0 + G(0, 1) * a1;
+        jacobians[k][m + c] = a1 + G(1, 0) * a0 + G(1, 1) * a1;
+      }
+    }
+    if (jacobians[4] != nullptr) {
+      const auto cols = bias_->basis.cols();
+      Eigen::Map<Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[4], 2,
+                                                                                cols);
+      J.setZero();
+      for (int k = 0; k < 16; ++k) {
+        J.row(0) += w.w[k] * bias_->basis.row(w.index[k]);
+        J.row(1) += w.w[k] * bias_->basis.row(n + w.index[k]);
+      }
+    }
+    return true;
+  }
+
+ private:
+  ceres::AutoDiffCostFunction<PointResidual, 2, kThrowParams, kCameraParams, 1, 2> inner_;
+  Obs obs_;
+  const BiasTerm* bias_;
+};
+
+// The bias field's prior, linear in its parameters: r = A p (each coefficient over the prior's
+// sigma, each second difference of neighbouring coefficients over the smoothness sigma).
+class LinearPrior final : public ceres::CostFunction {
+ public:
+  explicit LinearPrior(Eigen::MatrixXd A) : A_(std::move(A)) {
+    set_num_residuals(static_cast<int>(A_.rows()));
+    *mutable_parameter_block_sizes() = {static_cast<int32_t>(A_.cols())};
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const auto p = Eigen::Map<const Eigen::VectorXd>(parameters[0], A_.cols());
+    Eigen::Map<Eigen::VectorXd>(residuals, A_.rows()) = A_ * p;
+    if (jacobians != nullptr && jacobians[0] != nullptr)
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          jacobians[0], A_.rows(), A_.cols()) = A_;
+    return true;
+  }
+
+ private:
+  Eigen::MatrixXd A_;
+};
+
 // The tracker parameters of one throw's residuals: the shared window and the throw's hook.
 struct TrackerParams {
   double* window_s;
   double* hook_px;
 };
 
-// Residual of one observation for plain doubles.
+// Residual of one observation for plain doubles, with the bias field at the model point if given.
 bool ModelResidual(const Obs& o, const ModelConstants& c, const TrackerModel& m, const double* q,
-                   const double* cam, double window_s, const double* hook_px, double* e) {
-  return PointResidual(o, &c, &m)(q, cam, &window_s, hook_px, e);
+                   const double* cam, double window_s, const double* hook_px, double* e,
+                   const TrackerBiasField* bias = nullptr) {
+  if (!PointResidual(o, &c, &m)(q, cam, &window_s, hook_px, e)) return false;
+  if (bias != nullptr) {
+    const Eigen::Vector2d b = bias->At(e[0] + o.u_px, e[1] + o.v_px);
+    e[0] += b.x(), e[1] += b.y();
+  }
+  return true;
 }
 
 // Weak prior holding bounce coefficients that no data constrains (bounces after the track).
@@ -227,8 +338,14 @@ std::array<double, kThrowParams> InitialThrow(const std::vector<Obs>& obs,
 }
 
 void AddThrow(ceres::Problem* problem, const std::vector<Obs>& obs, const ModelConstants* c,
-              const TrackerModel* m, double huber_px, double* q, double* cam, TrackerParams t) {
+              const TrackerModel* m, double huber_px, double* q, double* cam, TrackerParams t,
+              BiasTerm* bias = nullptr) {
   for (const Obs& o : obs) {
+    if (bias != nullptr) {
+      problem->AddResidualBlock(new BiasedPointCost(o, c, m, bias), new ceres::HuberLoss(huber_px),
+                                {q, cam, t.window_s, t.hook_px, bias->params.data()});
+      continue;
+    }
     auto* cost =
         new ceres::AutoDiffCostFunction<PointResidual, 2, kThrowParams, kCameraParams, 1, 2>(
             new PointResidual(o, c, m));
@@ -254,11 +371,11 @@ void AddThrow(ceres::Problem* problem, const std::vector<Obs>& obs, const ModelC
 // Plain (non-robust) reconstruction errors of a throw.
 void Errors(const std::vector<Obs>& obs, const ModelConstants& c, const TrackerModel& m,
             const double* q, const double* cam, double window_s, const double* hook_px,
-            double* rmse, double* max_error) {
+            const TrackerBiasField* bias, double* rmse, double* max_error) {
   double sum = 0, worst = 0;
   for (const Obs& o : obs) {
     double e[2];
-    if (!ModelResidual(o, c, m, q, cam, window_s, hook_px, e)) e[0] = e[1] = 1e3;
+    if (!ModelResidual(o, c, m, q, cam, window_s, hook_px, e, bias)) e[0] = e[1] = 1e3;
     const double d2 = e[0] * e[0] + e[1] * e[1];
     sum += d2;
     worst = std::max(worst, std::sqrt(d2));
@@ -291,20 +408,22 @@ ceres::Solver::Options SolverOptions(int max_iterations, bool schur) {
   return o;
 }
 
-// Fits one throw (and its hook, if modelled) with the camera and the tracker window fixed;
-// returns the plain RMSE.
+// Fits one throw (and its hook, if modelled) with the camera, the tracker window and the bias
+// field (if modelled; `field` its current coefficients) fixed; returns the plain RMSE.
 double FitThrow(const std::vector<Obs>& obs, const ModelConstants& c, const TrackerModel& m,
                 std::array<double, kCameraParams>* cam, TrackerParams t,
-                const CalibrationOptions& options, std::array<double, kThrowParams>* q) {
+                const CalibrationOptions& options, std::array<double, kThrowParams>* q,
+                BiasTerm* bias, const TrackerBiasField* field) {
   ceres::Problem problem;
-  AddThrow(&problem, obs, &c, &m, options.huber_px, q->data(), cam->data(), t);
+  AddThrow(&problem, obs, &c, &m, options.huber_px, q->data(), cam->data(), t, bias);
   problem.SetParameterBlockConstant(cam->data());
   problem.SetParameterBlockConstant(t.window_s);
+  if (bias != nullptr) problem.SetParameterBlockConstant(bias->params.data());
   FreeHook(&problem, m, t.hook_px);
   ceres::Solver::Summary summary;
   ceres::Solve(SolverOptions(options.max_iterations, false), &problem, &summary);
   double rmse, worst;
-  Errors(obs, c, m, q->data(), cam->data(), *t.window_s, t.hook_px, &rmse, &worst);
+  Errors(obs, c, m, q->data(), cam->data(), *t.window_s, t.hook_px, field, &rmse, &worst);
   return rmse;
 }
 
@@ -334,6 +453,23 @@ void CalibrationOptions::Validate() const {
                kMaxTrackerWindowMs, " ms");
   EVTRAJ_CHECK(hook_tau_ms > 0 && hook_tau_ms <= 1000, "calibrate: hook_tau_ms = ", hook_tau_ms,
                ", expected in (0, 1000] ms");
+  EVTRAJ_CHECK(!(fit_tracker_bias && held_tracker_bias.has_value()),
+               "calibrate: fit_tracker_bias and held_tracker_bias are exclusive: fit a field or "
+               "hold a given one");
+  EVTRAJ_CHECK(tracker_bias_cells_u >= 1 && tracker_bias_cells_u <= kMaxBiasCells &&
+                   tracker_bias_cells_v >= 1 && tracker_bias_cells_v <= kMaxBiasCells,
+               "calibrate: tracker_bias_cells = ", tracker_bias_cells_u, " x ",
+               tracker_bias_cells_v, ", expected 1..", kMaxBiasCells, " per axis");
+  EVTRAJ_CHECK(tracker_bias_free_degree >= 1 && tracker_bias_free_degree <= 4,
+               "calibrate: tracker_bias_free_degree = ", tracker_bias_free_degree,
+               ", expected 1..4");
+  EVTRAJ_CHECK(tracker_bias_prior_px > 0 && tracker_bias_smooth_px > 0,
+               "calibrate: tracker_bias_prior_px = ", tracker_bias_prior_px,
+               " and tracker_bias_smooth_px = ", tracker_bias_smooth_px, ", expected both > 0 px");
+  EVTRAJ_CHECK(focal_min_px >= 0 && focal_max_px >= 0 &&
+                   (focal_max_px == 0 || focal_min_px < focal_max_px),
+               "calibrate: focal bounds [", focal_min_px, ", ", focal_max_px,
+               "] px, expected 0 (unbounded) or 0 <= min < max");
   EVTRAJ_CHECK(max_rmse_for_distributions_px > 0,
                "calibrate: max_rmse_for_distributions_px = ", max_rmse_for_distributions_px,
                ", expected > 0 px");
@@ -415,6 +551,43 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
   tracker.hook_tau_s = options.hook_tau_ms * 1e-3;
   double window_s = options.tracker_window_ms * 1e-3;
 
+  // the tracker's bias field: fitted over the fitted points' box, in the basis free of camera
+  // modes there; or held as given
+  std::optional<BiasTerm> bias_term;
+  if (options.fit_tracker_bias) {
+    std::vector<Eigen::Vector2d> points;
+    for (const std::vector<Obs>& o : obs)
+      for (const Obs& p : o) points.emplace_back(p.u_px, p.v_px);
+    EVTRAJ_CHECK(!points.empty(), "calibrate: no fitted point to fit a tracker bias field on");
+    std::array<double, 4> box{1e300, -1e300, 1e300, -1e300};
+    for (const Eigen::Vector2d& p : points) {
+      box[0] = std::min(box[0], std::floor(p.x())), box[1] = std::max(box[1], std::ceil(p.x()));
+      box[2] = std::min(box[2], std::floor(p.y())), box[3] = std::max(box[3], std::ceil(p.y()));
+    }
+    box[1] = std::max(box[1], box[0] + 1), box[3] = std::max(box[3], box[2] + 1);
+    BiasTerm b;
+    b.grid = TrackerBiasField(box, options.tracker_bias_cells_u, options.tracker_bias_cells_v);
+    CameraModes modes;
+    modes.cx_px = cam[11], modes.cy_px = cam[12], modes.fx_px = cam[6];
+    modes.fy_px = cam[6] * c.fy_over_fx;
+    modes.tangential = options.fit_principal_point;
+    modes.polynomial_degree = options.tracker_bias_free_degree;
+    b.basis = ModeFreeBasis(b.grid, modes, points);
+    b.params = Eigen::VectorXd::Zero(b.basis.cols());
+    b.free = true;
+    bias_term = std::move(b);
+  } else if (options.held_tracker_bias.has_value()) {
+    BiasTerm b;
+    b.grid = *options.held_tracker_bias;
+    b.basis = Eigen::MatrixXd::Identity(b.grid.Size(), b.grid.Size());
+    b.params = b.grid.coefficients();
+    bias_term = std::move(b);
+  }
+  BiasTerm* bias = bias_term ? &*bias_term : nullptr;
+  std::optional<TrackerBiasField> field;
+  if (bias != nullptr) field = bias->Current();
+  const TrackerBiasField* field_ptr = field ? &*field : nullptr;
+
   Rng rng(options.seed);
   for (int round = 0; round < options.rounds; ++round) {
     Progress progress("calibrate: round " + std::to_string(round + 1) + "/" +
@@ -425,16 +598,16 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
       if (f.fitted) {
         if (round > 0) f.params = InitialThrow(obs[i], cam, c, plane_y, 0);
         if (round > 0) f.hook_px = {0, 0};
-        double best =
-            FitThrow(obs[i], c, tracker, &cam, {&window_s, f.hook_px.data()}, options, &f.params);
+        double best = FitThrow(obs[i], c, tracker, &cam, {&window_s, f.hook_px.data()}, options,
+                               &f.params, bias, field_ptr);
         // restarts from other depths (a monocular fit can settle on the wrong one)
         for (int r = 0; r < options.restarts && best > options.restart_above_px; ++r) {
           std::array<double, kThrowParams> q =
               InitialThrow(obs[i], cam, c, plane_y, rng.Uniform(-0.15, 0.15));
           for (int k = 0; k < kModelBounces; ++k) q[6 + k] = rng.Uniform(0.6, 1.0);
           std::array<double, 2> hook{0, 0};
-          const double rmse =
-              FitThrow(obs[i], c, tracker, &cam, {&window_s, hook.data()}, options, &q);
+          const double rmse = FitThrow(obs[i], c, tracker, &cam, {&window_s, hook.data()},
+                                       options, &q, bias, field_ptr);
           ++f.restarts;
           if (rmse < best) best = rmse, f.params = q, f.hook_px = hook;
         }
@@ -450,10 +623,19 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
       ThrowFit& f = result.throws[i];
       if (!f.fitted) continue;
       AddThrow(&problem, obs[i], &c, &tracker, options.huber_px, f.params.data(), cam.data(),
-               {&window_s, f.hook_px.data()});
+               {&window_s, f.hook_px.data()}, bias);
       FreeHook(&problem, tracker, f.hook_px.data());
     }
     if (problem.NumResidualBlocks() == 0) break;
+    if (bias != nullptr && bias->free) {
+      const Eigen::MatrixXd D = bias->grid.SecondDifferences();
+      Eigen::MatrixXd A(bias->basis.rows() + D.rows(), bias->basis.cols());
+      A << bias->basis / options.tracker_bias_prior_px,
+          D * bias->basis / options.tracker_bias_smooth_px;
+      problem.AddResidualBlock(new LinearPrior(std::move(A)), nullptr, bias->params.data());
+    } else if (bias != nullptr) {
+      problem.SetParameterBlockConstant(bias->params.data());
+    }
     if (options.fit_tracker_window) {
       problem.SetParameterLowerBound(&window_s, 0, 0.0);
       problem.SetParameterUpperBound(&window_s, 0, kMaxTrackerWindowMs * 1e-3);
@@ -483,8 +665,11 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     std::vector<int> fixed = {0, 1, 3};
     if (!options.fit_principal_point) fixed.insert(fixed.end(), {9, 10, 11, 12});
     problem.SetManifold(cam.data(), new ceres::SubsetManifold(kCameraParams, fixed));
+    if (options.focal_min_px > 0) problem.SetParameterLowerBound(cam.data(), 6, options.focal_min_px);
+    if (options.focal_max_px > 0) problem.SetParameterUpperBound(cam.data(), 6, options.focal_max_px);
     ceres::Solver::Summary summary;
     ceres::Solve(SolverOptions(options.max_iterations, true), &problem, &summary);
+    if (bias != nullptr) field = bias->Current();
     if (!options.quiet) {
       std::fprintf(stderr,
                    "calibrate: round %d/%d joint fit: cost %.6g -> %.6g in %d iterations; eye z "
@@ -496,14 +681,15 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
   }
   result.camera_fitted = cam;
   result.tracker_window_ms = 1e3 * window_s;
+  result.tracker_bias = field;
 
   // final figures
   std::vector<double> rmses;
   for (size_t i = 0; i < n; ++i) {
     ThrowFit& f = result.throws[i];
     if (!f.fitted) continue;
-    Errors(obs[i], c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(), &f.rmse_px,
-           &f.max_error_px);
+    Errors(obs[i], c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(), field_ptr,
+           &f.rmse_px, &f.max_error_px);
     rmses.push_back(f.rmse_px);
     const double t_end = obs[i].back().t_s;
     int before_end = 0;
@@ -541,13 +727,29 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     double squares = 0, dv = 0;
     int64_t n = 0;
   } parts[3];
+  double bias_squares = 0;
+  int64_t bias_points = 0;
+  auto& bias_at = result.tracker_bias_at_points;
+  bias_at.min_px = {1e300, 1e300}, bias_at.max_px = {-1e300, -1e300};
   for (size_t i = 0; i < n; ++i) {
     const ThrowFit& f = result.throws[i];
     if (!f.fitted) continue;
     for (const Obs& o : obs[i]) {
       double e[2];
-      if (!ModelResidual(o, c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(), e))
+      if (!ModelResidual(o, c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(), e,
+                         field_ptr))
         continue;
+      if (field_ptr != nullptr) {
+        // the field at the model point (e is model + bias - track)
+        double plain[2];
+        ModelResidual(o, c, tracker, f.params.data(), cam.data(), window_s, f.hook_px.data(),
+                      plain);
+        const Eigen::Vector2d b = field_ptr->At(plain[0] + o.u_px, plain[1] + o.v_px);
+        bias_squares += b.squaredNorm(), ++bias_points;
+        for (int a = 0; a < 2; ++a)
+          bias_at.min_px[a] = std::min(bias_at.min_px[a], b[a]),
+          bias_at.max_px[a] = std::max(bias_at.max_px[a], b[a]);
+      }
       bool near = false;
       for (double tb : f.bounce_times_s) near = near || std::abs(o.t_s - tb) <= 0.02;
       Sum& s = parts[near ? 0 : (o.t_s <= 0.05 ? 1 : 2)];
@@ -564,6 +766,12 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     out[k]->rmse_px = std::sqrt(parts[k].squares / static_cast<double>(parts[k].n));
     out[k]->mean_dv_px = parts[k].dv / static_cast<double>(parts[k].n);
     out[k]->share = total > 0 ? parts[k].squares / total : 0;
+  }
+  if (bias_points > 0) {
+    bias_at.rms_px = std::sqrt(bias_squares / static_cast<double>(bias_points));
+    bias_at.free_parameters = bias->free ? static_cast<int>(bias->basis.cols()) : 0;
+  } else {
+    bias_at = {};
   }
   result.fitted_throws = static_cast<int>(rmses.size());
   const Distribution d = Summarize(rmses);
@@ -773,8 +981,20 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
                   {"fit_entry_hook", options.fit_entry_hook},
                   {"fit_principal_point", options.fit_principal_point},
                   {"hook_tau_ms", options.hook_tau_ms},
+
                   {"seed", options.seed},
                   {"max_rmse_for_distributions_px", options.max_rmse_for_distributions_px}};
+  // the optional terms' options only when used (the default report stays as it was)
+  if (options.fit_tracker_bias || options.held_tracker_bias.has_value()) {
+    j["options"]["fit_tracker_bias"] = options.fit_tracker_bias;
+    j["options"]["tracker_bias_held"] = options.held_tracker_bias.has_value();
+    j["options"]["tracker_bias_cells"] = {options.tracker_bias_cells_u,
+                                          options.tracker_bias_cells_v};
+    j["options"]["tracker_bias_prior_px"] = options.tracker_bias_prior_px;
+    j["options"]["tracker_bias_smooth_px"] = options.tracker_bias_smooth_px;
+  }
+  if (options.focal_min_px > 0 || options.focal_max_px > 0)
+    j["options"]["focal_bounds_px"] = {options.focal_min_px, options.focal_max_px};
   j["model"] = {{"gravity_mps2", result.constants.gravity_mps2},
                 {"contact_z_m", result.constants.contact_z_m},
                 {"bounces_per_throw", kModelBounces},
@@ -804,6 +1024,16 @@ nlohmann::ordered_json ReportToJson(const CalibrationResult& result,
   j["residual_parts"] = {{"near_bounce_20ms", part(result.near_bounce)},
                          {"entry_first_50ms", part(result.entry)},
                          {"free_flight", part(result.flight)}};
+  if (result.tracker_bias.has_value()) {
+    const auto& b = result.tracker_bias_at_points;
+    nlohmann::ordered_json tb = result.tracker_bias->ToJson();
+    tb["summary"] = {{"fitted", options.fit_tracker_bias},
+                     {"free_parameters", b.free_parameters},
+                     {"rms_at_fitted_points_px", b.rms_px},
+                     {"du_range_at_fitted_points_px", {b.min_px[0], b.max_px[0]}},
+                     {"dv_range_at_fitted_points_px", {b.min_px[1], b.max_px[1]}}};
+    j["tracker_bias"] = tb;
+  }
   j["rmse_px"] = {{"median", result.median_rmse_px},
                   {"p90", result.p90_rmse_px},
                   {"fitted_throws", result.fitted_throws},

@@ -302,6 +302,185 @@ TEST(Calibrate, RecoversThePrincipalPointFromNoisySyntheticThrows) {
   EXPECT_EQ(plain.camera_fitted[10], s.camera.distortion[3]);
 }
 
+TEST(TrackerBias, CubicBSplinesReproduceAffineFieldsAndRoundTripThroughJson) {
+  TrackerBiasField f({10, 290, 30, 140}, 5, 3);
+  ASSERT_EQ(f.Size(), 2 * 8 * 6);
+  // uniform B-splines reproduce affine functions from coefficients affine in the node index
+  const int nu = f.cells_u() + 3, n = f.BasisSize();
+  const double hu = 280.0 / 5, hv = 110.0 / 3;
+  Eigen::VectorXd c(f.Size());
+  for (int j = 0; j < f.cells_v() + 3; ++j) {
+    for (int i = 0; i < nu; ++i) {
+      const double u = 10 + (i - 1) * hu, v = 30 + (j - 1) * hv;  // node i's centre
+      c[j * nu + i] = 0.5 + 0.01 * u - 0.02 * v;
+      c[n + j * nu + i] = -1 + 0.03 * v;
+    }
+  }
+  f.set_coefficients(c);
+  for (const auto& [u, v] : {std::pair{10.0, 30.0}, std::pair{150.3, 77.7}, std::pair{290.0, 140.0},
+                             std::pair{61.0, 139.0}}) {
+    Eigen::Matrix2d J;
+    const Eigen::Vector2d b = f.At(u, v, &J);
+    EXPECT_NEAR(b.x(), 0.5 + 0.01 * u - 0.02 * v, 1e-9) << u << " " << v;
+    EXPECT_NEAR(b.y(), -1 + 0.03 * v, 1e-9) << u << " " << v;
+    EXPECT_NEAR(J(0, 0), 0.01, 1e-9);
+    EXPECT_NEAR(J(0, 1), -0.02, 1e-9);
+    EXPECT_NEAR(J(1, 1), 0.03, 1e-9);
+  }
+  // flat outside the box
+  EXPECT_NEAR(f.At(0, 150).x(), f.At(10, 140).x(), 1e-12);
+  // second differences vanish on affine coefficients
+  EXPECT_LT((f.SecondDifferences() * c).cwiseAbs().maxCoeff(), 1e-9);
+  // the file round trip
+  Rng rng(3);
+  for (int k = 0; k < c.size(); ++k) c[k] = rng.Normal();
+  f.set_coefficients(c);
+  const TrackerBiasField g = TrackerBiasField::FromJson(nlohmann::json::parse(f.ToJson().dump()), "f");
+  EXPECT_EQ(g.box_px(), f.box_px());
+  EXPECT_EQ(g.coefficients(), f.coefficients());
+  // bad files name the JSON path
+  nlohmann::json bad = nlohmann::json::parse(f.ToJson().dump());
+  bad["coefficients_v_px"].erase(0);
+  try {
+    TrackerBiasField::FromJson(bad, "bias.json");
+    FAIL() << "no error for a short coefficient list";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bias.json: /coefficients_v_px"), std::string::npos)
+        << e.what();
+  }
+  bad = nlohmann::json::parse(f.ToJson().dump());
+  bad["box_px"] = {10, 5, 0, 1};
+  EXPECT_THROW(TrackerBiasField::FromJson(bad, "bias.json"), Error);
+}
+
+// A smooth bias field with nothing of a camera change in it (camera modes removed over the
+// throws' points by least squares, here, independently of the fit): the value the recorded
+// tracker adds to the ball's projected centre. Two bumps of 1.6 and 1.2 px.
+struct PlantedBias {
+  CameraModes modes;
+  Eigen::VectorXd alpha;
+  static Eigen::Vector2d Bumps(double u, double v) {
+    const double a = std::exp(-0.5 * (std::pow((u - 170) / 30, 2) + std::pow((v - 90) / 35, 2)));
+    const double b = std::exp(-0.5 * (std::pow((u - 90) / 35, 2) + std::pow((v - 110) / 30, 2)));
+    return {1.6 * a - 0.8 * b, -1.2 * b + 0.6 * a};
+  }
+  Eigen::Vector2d At(double u, double v) const { return Bumps(u, v) - modes.At(u, v) * alpha; }
+  PlantedBias(const CameraModes& m, const std::vector<Eigen::Vector2d>& points) : modes(m) {
+    Eigen::MatrixXd A(2 * points.size(), m.Count());
+    Eigen::VectorXd y(2 * points.size());
+    for (size_t i = 0; i < points.size(); ++i) {
+      A.middleRows(2 * i, 2) = m.At(points[i].x(), points[i].y());
+      y.segment<2>(2 * i) = Bumps(points[i].x(), points[i].y());
+    }
+    alpha = A.colPivHouseholderQr().solve(y);
+  }
+};
+
+// Throws through a camera off the scene's, seen by a tracker with a static bias field, 0.3 px
+// noise: --fit-tracker-bias recovers the field, and the camera as well as the fit of the same
+// throws seen without the field; without the term the field stays in the residual. The null
+// case: no field planted, the fitted field is ~0 and the camera that of the plain fit.
+TEST(Calibrate, RecoversAStaticTrackerBiasFieldAndKeepsTheCamera) {
+  const scene::SceneModel s = DefaultScene();
+  const ModelConstants c = ConstantsFromScene(s);
+  auto truth_cam = CameraParamsFromScene(s.camera);
+  truth_cam[2] += 0.02;
+  truth_cam[4] += 1.0 * kDeg;
+  truth_cam[5] = 0.8 * kDeg;
+  truth_cam[6] = 252;
+  truth_cam[7] = -0.12;
+  Rng rng(61);
+  std::vector<std::array<double, kThrowParams>> truths;
+  std::vector<std::string> names;
+  std::vector<Eigen::Vector2d> points;
+  for (int i = 0; i < 14; ++i) {
+    truths.push_back(RandomThrow(rng));
+    names.push_back("biased_" + std::to_string(i));
+    const Track t = AnalyticTrack(truths.back(), truth_cam, c, 0.9, 0, rng);
+    for (const TrackPoint& p : t) points.emplace_back(p.u_px, p.v_px);
+  }
+  // the fit's modes: the scene camera's frame
+  CameraModes modes;
+  modes.cx_px = s.camera.cx_px, modes.cy_px = s.camera.cy_px;
+  modes.fx_px = s.camera.fx_px, modes.fy_px = s.camera.fy_px;
+  if (std::getenv("DEG")) modes.polynomial_degree = std::atoi(std::getenv("DEG"));
+  const PlantedBias planted(modes, points);
+  std::vector<Track> clean, biased;
+  double planted_squares = 0;
+  int planted_points = 0;
+  for (const auto& q : truths) {
+    clean.push_back(AnalyticTrack(q, truth_cam, c, 0.9, 0.3, rng));
+    Track t = AnalyticTrack(q, truth_cam, c, 0.9, 0, rng);
+    for (TrackPoint& p : t) {
+      const Eigen::Vector2d b = planted.At(p.u_px, p.v_px);
+      planted_squares += b.squaredNorm(), ++planted_points;
+      p.u_px += b.x() + 0.3 * rng.Normal();
+      p.v_px += b.y() + 0.3 * rng.Normal();
+    }
+    biased.push_back(t);
+  }
+  const double planted_rms = std::sqrt(planted_squares / planted_points);
+  ASSERT_GT(planted_rms, 0.3);
+
+  CalibrationOptions options;
+  options.quiet = std::getenv("DBG") == nullptr;
+  const CalibrationResult plain_clean = Calibrate(s, clean, names, options);
+  const CalibrationResult plain_biased = Calibrate(s, biased, names, options);
+  options.fit_tracker_bias = true;
+  if (std::getenv("CU")) options.tracker_bias_cells_u = std::atoi(std::getenv("CU"));
+  if (std::getenv("CV")) options.tracker_bias_cells_v = std::atoi(std::getenv("CV"));
+  if (std::getenv("SM")) options.tracker_bias_smooth_px = std::atof(std::getenv("SM"));
+  if (std::getenv("DEG")) options.tracker_bias_free_degree = std::atoi(std::getenv("DEG"));
+  if (std::getenv("PR")) options.tracker_bias_prior_px = std::atof(std::getenv("PR"));
+  if (std::getenv("RO")) options.rounds = std::atoi(std::getenv("RO"));
+  const CalibrationResult r = Calibrate(s, biased, names, options);
+  const CalibrationResult null = Calibrate(s, clean, names, options);
+  ASSERT_EQ(r.fitted_throws, 14);
+  ASSERT_TRUE(r.tracker_bias.has_value());
+  EXPECT_FALSE(plain_biased.tracker_bias.has_value());
+
+  // the field, at the truth's image points
+  double error_squares = 0;
+  int n = 0;
+  for (const Eigen::Vector2d& p : points) {
+    if (p.x() < 12 || p.x() > 291 || p.y() < 12 || p.y() > 227) continue;
+    error_squares += (r.tracker_bias->At(p.x(), p.y()) - planted.At(p.x(), p.y())).squaredNorm();
+    ++n;
+  }
+  const double error_rms = std::sqrt(error_squares / n);
+  if (std::getenv("DBG")) {
+    const auto& b = r.tracker_bias->box_px();
+    std::fprintf(stderr, "box %g %g %g %g error %g planted %g fitted %g fx %g\n", b[0], b[1], b[2], b[3], error_rms, planted_rms, r.tracker_bias_at_points.rms_px, r.camera_fitted[6]);
+    // the best representable: least squares of the planted field in the grid over the points
+  }
+  EXPECT_LT(error_rms, 0.25 * planted_rms) << "planted RMS " << planted_rms;
+  EXPECT_NEAR(r.tracker_bias_at_points.rms_px, planted_rms, 0.25 * planted_rms);
+  // the residual is the noise's with the term (0.42 px), not without
+  EXPECT_LT(r.median_rmse_px, 0.47);
+  EXPECT_GT(plain_biased.median_rmse_px, r.median_rmse_px + 0.1);
+  // the camera: as recovered from the throws without the field
+  auto camera_near = [](const CalibrationResult& a, const std::array<double, kCameraParams>& b,
+                        double fx_frac, double eye_m, double deg, const char* what) {
+    EXPECT_NEAR(a.camera_fitted[6], b[6], fx_frac * b[6]) << what;
+    EXPECT_NEAR(a.camera_fitted[2], b[2], eye_m) << what;
+    EXPECT_NEAR(a.camera_fitted[4], b[4], deg * kDeg) << what;
+    EXPECT_NEAR(a.camera_fitted[5], b[5], deg * kDeg) << what;
+    EXPECT_NEAR(a.camera_fitted[7], b[7], 0.03) << what;
+  };
+  camera_near(plain_clean, truth_cam, 0.02, 0.01, 0.3, "plain fit of clean throws vs truth");
+  camera_near(r, truth_cam, 0.02, 0.01, 0.3, "bias fit vs truth");
+  camera_near(r, plain_clean.camera_fitted, 0.005, 0.003, 0.1, "bias fit vs plain clean fit");
+  // null case: nothing planted, nothing fitted, the camera unchanged
+  ASSERT_TRUE(null.tracker_bias.has_value());
+  EXPECT_LT(null.tracker_bias_at_points.rms_px, 0.1);
+  camera_near(null, plain_clean.camera_fitted, 0.003, 0.002, 0.05, "null bias fit vs plain fit");
+  EXPECT_NEAR(null.median_rmse_px, plain_clean.median_rmse_px, 0.02);
+
+  // fitting a field and holding one are exclusive
+  options.held_tracker_bias = r.tracker_bias;
+  EXPECT_THROW(Calibrate(s, biased, names, options), Error);
+}
+
 TEST(Calibrate, EntrySkipLeavesTheTrackersAcquisitionHookOut) {
   // the centre-of-mass tracker's first means lag a ball entering the view: the first 30 ms of
   // each track are dragged 8 px back along the motion; skipped, the fit is the noise-only one

@@ -16,10 +16,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "evtraj/calib/bounce_model.h"
+#include "evtraj/calib/tracker_bias.h"
 #include "evtraj/core/track/track.h"
 #include "evtraj/scene/scene.h"
 
@@ -65,6 +67,28 @@ struct CalibrationOptions {
   bool fit_principal_point = false;
   double principal_point_prior_sigma_px = 10.0;
   double tangential_prior_sigma = 0.01;
+  // The recorded tracker's static image-position bias (tracker_bias.h): one smooth field b(u, v)
+  // added to every throw's model point, fitted in the joint fit over tracker_bias_cells_u x
+  // tracker_bias_cells_v cubic B-spline cells spanning the fitted points' box. It is kept out of
+  // the camera's business: constrained orthogonal, over the fitted points, to every CameraModes
+  // field of degree tracker_bias_free_degree (a shift, the linear maps, and from 2 the
+  // perspective of pitch and yaw and the smooth shapes that trade focal length against depth),
+  // radial distortion (and p1, p2 with fit_principal_point), so it has no mean or linear trend
+  // there; and held by a zero-mean Gaussian prior of tracker_bias_prior_px on each coefficient
+  // and tracker_bias_smooth_px on each second difference of neighbouring coefficients. Defaults
+  // false, 8 x 4 cells, degree 2, 5 px, 2 px.
+  bool fit_tracker_bias = false;
+  int tracker_bias_cells_u = 8;
+  int tracker_bias_cells_v = 4;
+  int tracker_bias_free_degree = 2;
+  double tracker_bias_prior_px = 5.0;
+  double tracker_bias_smooth_px = 2.0;
+  // A bias field held fixed instead (e.g. one fitted on other throws, read by ReadTrackerBias).
+  // Exclusive with fit_tracker_bias. Default none.
+  std::optional<TrackerBiasField> held_tracker_bias;
+  // Bounds of the focal length fx in the joint fit, px; 0 = unbounded. Defaults 0, 0.
+  double focal_min_px = 0;
+  double focal_max_px = 0;
   // Fit the camera (false: the scene's camera is kept, throws only). Default true.
   bool fit_camera = true;
   // Throws with fewer points are skipped (reported, not fitted). Default 20.
@@ -133,6 +157,15 @@ struct CalibrationResult {
   // The tracker window of the model, fitted or held (CalibrationOptions), ms.
   double tracker_window_ms = 0;
   std::vector<ThrowFit> throws;
+  // The tracker bias field of the model, fitted or held (CalibrationOptions); none when not
+  // modelled. Over the fitted points (at the model points): its RMS magnitude and the range of
+  // each component, px, and its free parameters (fitted: the coefficients less the camera modes).
+  std::optional<TrackerBiasField> tracker_bias;
+  struct BiasSummary {
+    double rms_px = 0;
+    std::array<double, 2> min_px{}, max_px{};
+    int free_parameters = 0;
+  } tracker_bias_at_points;
   // Over fitted throws: per-throw RMSE median and p90, px.
   double median_rmse_px = 0;
   double p90_rmse_px = 0;
