@@ -159,7 +159,8 @@ void Run(const CalibrateArgs& a) {
   const std::string scene_text = ReadFile(a.scene_path);
   const scene::SceneModel scene = scene::ParseScene(scene_text, a.scene_path.string());
   calib::CalibrationOptions options = a.options;
-  if (!a.tracker_bias_path.empty()) options.held_tracker_bias = calib::ReadTrackerBias(a.tracker_bias_path);
+  if (!a.tracker_bias_path.empty())
+    options.held_tracker_bias = calib::ReadTrackerBias(a.tracker_bias_path);
   if (!a.tracker_bias_cells.empty()) {
     options.tracker_bias_cells_u = a.tracker_bias_cells[0];
     options.tracker_bias_cells_v = a.tracker_bias_cells[1];
@@ -174,8 +175,8 @@ void Run(const CalibrateArgs& a) {
   const calib::CalibrationResult result = calib::Calibrate(scene, tracks, names, options);
   const calib::FittedDistributions dist = calib::SummarizeFits(scene, result, options);
   const std::string name = a.name.empty() ? scene.name + "_calibrated" : a.name;
-  const std::string out_text = calib::CalibratedSceneJson(
-      scene_text, a.scene_path.string(), result, dist, name, options.write_fitted_throws);
+  const std::string out_text = calib::CalibratedSceneJson(scene_text, a.scene_path.string(), result,
+                                                          dist, name, options.write_fitted_throws);
   // the written scene must load
   scene::ParseScene(out_text, a.out_path.string());
   WriteFileAtomic(a.out_path, out_text);
@@ -299,8 +300,13 @@ void AddCalibrateCommand(CLI::App& app) {
       "a camera change does to the image (no mean, linear trend, perspective or radial part over "
       "the fitted points), written to --tracker-bias-out, never into the scene");
   cmd->add_option("--tracker-bias-cells", a->tracker_bias_cells,
-                  "cells of the bias field along u and v (default 6 3)")
+                  "cells of the bias field along u and v (default 8 4)")
       ->expected(2);
+  cmd->add_option("--tracker-bias-free-degree", a->options.tracker_bias_free_degree,
+                  "the bias field has no polynomial part of this degree or lower over the fitted "
+                  "points (1: no mean or linear trend; 2: also none of pitch/yaw perspective or "
+                  "the shapes that trade focal length against depth)")
+      ->capture_default_str();
   cmd->add_option("--tracker-bias-prior-px", a->options.tracker_bias_prior_px,
                   "zero-mean prior sigma of each bias coefficient, px")
       ->capture_default_str();

@@ -132,7 +132,7 @@ class BiasedPointCost final : public ceres::CostFunction {
     if (jacobians[4] != nullptr) {
       const auto cols = bias_->basis.cols();
       Eigen::Map<Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[4], 2,
-                                                                                cols);
+                                                                              cols);
       J.setZero();
       for (int k = 0; k < 16; ++k) {
         J.row(0) += w.w[k] * bias_->basis.row(w.index[k]);
@@ -466,10 +466,10 @@ void CalibrationOptions::Validate() const {
   EVTRAJ_CHECK(tracker_bias_prior_px > 0 && tracker_bias_smooth_px > 0,
                "calibrate: tracker_bias_prior_px = ", tracker_bias_prior_px,
                " and tracker_bias_smooth_px = ", tracker_bias_smooth_px, ", expected both > 0 px");
-  EVTRAJ_CHECK(focal_min_px >= 0 && focal_max_px >= 0 &&
-                   (focal_max_px == 0 || focal_min_px < focal_max_px),
-               "calibrate: focal bounds [", focal_min_px, ", ", focal_max_px,
-               "] px, expected 0 (unbounded) or 0 <= min < max");
+  EVTRAJ_CHECK(
+      focal_min_px >= 0 && focal_max_px >= 0 && (focal_max_px == 0 || focal_min_px < focal_max_px),
+      "calibrate: focal bounds [", focal_min_px, ", ", focal_max_px,
+      "] px, expected 0 (unbounded) or 0 <= min < max");
   EVTRAJ_CHECK(max_rmse_for_distributions_px > 0,
                "calibrate: max_rmse_for_distributions_px = ", max_rmse_for_distributions_px,
                ", expected > 0 px");
@@ -606,8 +606,8 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
               InitialThrow(obs[i], cam, c, plane_y, rng.Uniform(-0.15, 0.15));
           for (int k = 0; k < kModelBounces; ++k) q[6 + k] = rng.Uniform(0.6, 1.0);
           std::array<double, 2> hook{0, 0};
-          const double rmse = FitThrow(obs[i], c, tracker, &cam, {&window_s, hook.data()},
-                                       options, &q, bias, field_ptr);
+          const double rmse = FitThrow(obs[i], c, tracker, &cam, {&window_s, hook.data()}, options,
+                                       &q, bias, field_ptr);
           ++f.restarts;
           if (rmse < best) best = rmse, f.params = q, f.hook_px = hook;
         }
@@ -665,8 +665,10 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     std::vector<int> fixed = {0, 1, 3};
     if (!options.fit_principal_point) fixed.insert(fixed.end(), {9, 10, 11, 12});
     problem.SetManifold(cam.data(), new ceres::SubsetManifold(kCameraParams, fixed));
-    if (options.focal_min_px > 0) problem.SetParameterLowerBound(cam.data(), 6, options.focal_min_px);
-    if (options.focal_max_px > 0) problem.SetParameterUpperBound(cam.data(), 6, options.focal_max_px);
+    if (options.focal_min_px > 0)
+      problem.SetParameterLowerBound(cam.data(), 6, options.focal_min_px);
+    if (options.focal_max_px > 0)
+      problem.SetParameterUpperBound(cam.data(), 6, options.focal_max_px);
     ceres::Solver::Summary summary;
     ceres::Solve(SolverOptions(options.max_iterations, true), &problem, &summary);
     if (bias != nullptr) field = bias->Current();

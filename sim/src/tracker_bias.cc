@@ -109,7 +109,7 @@ Eigen::MatrixXd TrackerBiasField::SecondDifferences() const {
     for (int j = 1; j + 1 < nv; ++j)
       for (int i = 0; i < nu; ++i, ++r)
         D(r, off + (j - 1) * nu + i) = 1, D(r, off + j * nu + i) = -2,
-                                 D(r, off + (j + 1) * nu + i) = 1;
+                                  D(r, off + (j + 1) * nu + i) = 1;
   }
   return D;
 }
