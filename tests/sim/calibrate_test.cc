@@ -354,6 +354,32 @@ TEST(TrackerBias, CubicBSplinesReproduceAffineFieldsAndRoundTripThroughJson) {
   EXPECT_THROW(TrackerBiasField::FromJson(bad, "bias.json"), Error);
 }
 
+// The fit's bias fields (the mode-free basis times any parameters) have nothing of a camera
+// mode over the points they were made for, while the grid itself can make every mode.
+TEST(TrackerBias, ModeFreeFieldsAreOrthogonalToTheCameraModesOverThePoints) {
+  Rng rng(5);
+  std::vector<Eigen::Vector2d> points;
+  for (int i = 0; i < 800; ++i) points.emplace_back(rng.Uniform(12, 290), rng.Uniform(30, 140));
+  TrackerBiasField f({12, 290, 30, 140}, 8, 4);
+  const CameraModes modes;
+  const Eigen::MatrixXd N = ModeFreeBasis(f, modes, points);
+  ASSERT_EQ(N.rows(), f.Size());
+  ASSERT_EQ(N.cols(), f.Size() - modes.Count());
+  EXPECT_LT((N.transpose() * N - Eigen::MatrixXd::Identity(N.cols(), N.cols())).norm(), 1e-9);
+  Eigen::VectorXd phi(N.cols());
+  for (int k = 0; k < phi.size(); ++k) phi[k] = rng.Normal();
+  f.set_coefficients(N * phi);
+  Eigen::VectorXd dot = Eigen::VectorXd::Zero(modes.Count());
+  double squares = 0;
+  for (const Eigen::Vector2d& p : points) {
+    const Eigen::Vector2d b = f.At(p.x(), p.y());
+    dot += modes.At(p.x(), p.y()).transpose() * b;
+    squares += b.squaredNorm();
+  }
+  EXPECT_GT(squares / points.size(), 0.1);  // a field of ~1 px
+  EXPECT_LT(dot.cwiseAbs().maxCoeff(), 1e-8 * points.size());
+}
+
 // A smooth bias field with nothing of a camera change in it (camera modes removed over the
 // throws' points by least squares, here, independently of the fit): the value the recorded
 // tracker adds to the ball's projected centre. Two bumps of 1.6 and 1.2 px.
