@@ -665,10 +665,16 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     std::vector<int> fixed = {0, 1, 3};
     if (!options.fit_principal_point) fixed.insert(fixed.end(), {9, 10, 11, 12});
     problem.SetManifold(cam.data(), new ceres::SubsetManifold(kCameraParams, fixed));
-    if (options.focal_min_px > 0)
+    // a focal length outside its bounds starts the joint fit at the nearest bound (as Ceres
+    // would project it)
+    if (options.focal_min_px > 0) {
+      cam[6] = std::max(cam[6], options.focal_min_px);
       problem.SetParameterLowerBound(cam.data(), 6, options.focal_min_px);
-    if (options.focal_max_px > 0)
+    }
+    if (options.focal_max_px > 0) {
+      cam[6] = std::min(cam[6], options.focal_max_px);
       problem.SetParameterUpperBound(cam.data(), 6, options.focal_max_px);
+    }
     ceres::Solver::Summary summary;
     ceres::Solve(SolverOptions(options.max_iterations, true), &problem, &summary);
     if (bias != nullptr) field = bias->Current();

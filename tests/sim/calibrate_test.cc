@@ -506,6 +506,31 @@ TEST(Calibrate, RecoversAStaticTrackerBiasFieldAndKeepsTheCamera) {
   EXPECT_THROW(Calibrate(s, biased, names, options), Error);
 }
 
+// --focal-bounds: throws seen with a focal length of 252 px, fitted from the scene's 240 px
+// with fx bounded to [200, 246] px: the fit ends on the upper bound, not at the truth.
+TEST(Calibrate, FocalBoundsHoldTheJointFit) {
+  const scene::SceneModel s = DefaultScene();
+  const ModelConstants c = ConstantsFromScene(s);
+  auto truth_cam = CameraParamsFromScene(s.camera);
+  truth_cam[6] = 252;
+  Rng rng(71);
+  std::vector<Track> tracks;
+  std::vector<std::string> names;
+  for (int i = 0; i < 6; ++i) {
+    tracks.push_back(AnalyticTrack(RandomThrow(rng), truth_cam, c, 0.9, 0.3, rng));
+    names.push_back("bounded_" + std::to_string(i));
+  }
+  CalibrationOptions options;
+  options.quiet = true;
+  options.focal_min_px = 200;
+  options.focal_max_px = 246;
+  const CalibrationResult r = Calibrate(s, tracks, names, options);
+  EXPECT_LE(r.camera_fitted[6], 246 + 1e-9);
+  EXPECT_GT(r.camera_fitted[6], 245);
+  options.focal_min_px = 250;
+  EXPECT_THROW(Calibrate(s, tracks, names, options), Error);
+}
+
 TEST(Calibrate, EntrySkipLeavesTheTrackersAcquisitionHookOut) {
   // the centre-of-mass tracker's first means lag a ball entering the view: the first 30 ms of
   // each track are dragged 8 px back along the motion; skipped, the fit is the noise-only one

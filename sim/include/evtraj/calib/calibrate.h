@@ -86,7 +86,8 @@ struct CalibrationOptions {
   // A bias field held fixed instead (e.g. one fitted on other throws, read by ReadTrackerBias).
   // Exclusive with fit_tracker_bias. Default none.
   std::optional<TrackerBiasField> held_tracker_bias;
-  // Bounds of the focal length fx in the joint fit, px; 0 = unbounded. Defaults 0, 0.
+  // Bounds of the focal length fx in the joint fit, px; 0 = unbounded. A focal length outside
+  // them (e.g. the scene's) starts the joint fit at the nearest bound. Defaults 0, 0.
   double focal_min_px = 0;
   double focal_max_px = 0;
   // Fit the camera (false: the scene's camera is kept, throws only). Default true.
