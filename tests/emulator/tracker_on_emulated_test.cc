@@ -103,19 +103,14 @@ TEST(TrackerOnEmulated, AHeldBallPausesTheComTracker) {
   options.pixel.seed = 3;
   TrackerOptions com;
   com.kind = TrackerKind::kCenterOfMass;
+  // throw `index` of a data set of `s` (seed 5), emulated and tracked
+  auto track = [&](const scene::SceneModel& s, int64_t index) {
+    const scene::GroundTruth truth = sim::SimulateTrajectory(s, 5, index).result.truth;
+    return TrackEvents(emulator::EmulateTrajectory(s, truth, options).events, com).track;
+  };
   for (int64_t index : {0, 1}) {
-    const Track without =
-        TrackEvents(emulator::EmulateTrajectory(
-                        plain, sim::SimulateTrajectory(plain, 5, index).result.truth, options)
-                        .events,
-                    com)
-            .track;
-    const Track with =
-        TrackEvents(emulator::EmulateTrajectory(
-                        held, sim::SimulateTrajectory(held, 5, index).result.truth, options)
-                        .events,
-                    com)
-            .track;
+    const Track without = track(plain, index);
+    const Track with = track(held, index);
     ASSERT_GT(without.size(), 50u);
     ASSERT_GT(with.size(), 50u);
     std::printf(
