@@ -507,10 +507,13 @@ json DiagnosePause(const Sets& s, const FidelityDiagnosisOptions& o) {
                      std::to_string(s.recorded.size()) + " recorded throws pause there > " +
                      F(kHoldMs, 0) + " ms against " + std::to_string(ha) + " of " +
                      std::to_string(s.synthetic.size()) + " synthetic";
-  text += Differs(entry, o.alpha) || hb * s.synthetic.size() > 2 * ha * s.recorded.size()
-              ? ": the hand holding the ball still before the throw (a scene's "
-                "throw_distribution.release)"
-              : ": the entry matches";
+  // which way the entry differs decides what to change in the scene's release
+  const bool longer = entry.synthetic > entry.recorded;
+  text += !Differs(entry, o.alpha) ? ": the entry matches"
+          : longer ? ": the synthetic throws pause longer where they start: the scene's "
+                     "throw_distribution.release approaches or holds too long"
+                   : ": the hand holding the ball still before the throw (a scene's "
+                     "throw_distribution.release)";
   text += "; later " + Clause("", later, "ms", 1) +
           (Differs(later, o.alpha) ? ": the ball stalling at the image edge, or the tracker "
                                      "losing it there"
