@@ -84,6 +84,7 @@ add_library(evtraj_study_driver
   study/src/run_windows.cc
   study/src/stage_util.cc
   study/src/study.cc
+  study/src/sim_to_real.cc
   study/src/score.cc
   study/src/export.cc
   study/src/open_score.cc

@@ -195,6 +195,33 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EXPECT_EQ(p["sim_to_real"]["ensemble_trained_on_recorded"]["spatial_rmse_px"],
             p["sim_to_real"]["trained_on_recorded"]["spatial_rmse_px"]);
   EXPECT_FALSE(r["sim_to_real"].contains("ensemble_trained_on_recorded"));  // off by default
+
+  // With two training seeds every LSTM row is trained once per seed and fold, the baselines
+  // once per fold; the first seed's figures are the one-seed study's (its stages reused), the
+  // second seed's are its own.
+  paused["training"]["seeds"] = {1, 2};
+  const json two = RunStudy(ParseBenchConfig(paused.dump(), "tiny.json", root), options);
+  const json& g2 = two["sim_to_real"];
+  const size_t folds = g2["folds"].size();
+  for (const char* row :
+       {"trained_on_recorded", "trained_on_synthetic", "trained_on_synthetic_plus_recorded",
+        "pretrained_synthetic_finetuned_recorded", "pause_pretrained_finetuned"})
+    EXPECT_EQ(g2[row]["evaluations"], 2 * folds) << row;
+  for (const char* row : {"ballistic", "ensemble_trained_on_recorded"})
+    EXPECT_EQ(g2[row]["evaluations"], folds) << row;
+  for (size_t k = 0; k < folds; ++k) {
+    const json& one = p["sim_to_real"]["folds"][k];
+    const json& per_seed = g2["folds"][k]["per_seed"];
+    for (const char* row : {"trained_on_recorded", "trained_on_synthetic_plus_recorded"}) {
+      EXPECT_EQ(per_seed[row][0], one[row]) << row << " fold " << k;
+      EXPECT_NE(per_seed[row][1], one[row]) << row << " fold " << k;
+    }
+  }
+  // the recorded Fig. 5a runs, too
+  for (const auto& [label, run] : two["recorded_fig5a"].items()) {
+    EXPECT_EQ(run["test"]["lstm"]["evaluations"], 2 * folds) << label;
+    EXPECT_EQ(run["test"]["ballistic"]["evaluations"], folds) << label;
+  }
   fs::remove_all(root);
 }
 

@@ -6,9 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
-#include <map>
 
-#include "aggregate.h"
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/learn/predictor.h"
 #include "evtraj/core/learn/trainer.h"
@@ -31,10 +29,6 @@ constexpr uint64_t kPauseStream = 0x9A05E;
 
 const CodeModules kPauseCode = {"core_util",     "core_events", "core_track",    "core_learn",
                                 "stage_windows", "stage_learn", "stage_pretrain"};
-
-json PausesJson(const PauseOptions& p) {
-  return {{"per_throw", p.per_throw}, {"min_ms", p.min_ms}, {"max_ms", p.max_ms}};
-}
 
 // The study's training options (ToTrainOptions) with member `part`'s own checkpoint.
 TrainOptions MemberTrainOptions(const StageContext& context, const StageKey& key, uint64_t seed,
@@ -73,6 +67,10 @@ void PauseOptions::Validate() const {
   EVTRAJ_CHECK(min_ms > 0 && max_ms >= min_ms && std::isfinite(max_ms),
                "pause options: need 0 < min_ms <= max_ms, got min_ms ", min_ms, ", max_ms ",
                max_ms);
+}
+
+json PausesJson(const PauseOptions& p) {
+  return {{"per_throw", p.per_throw}, {"min_ms", p.min_ms}, {"max_ms", p.max_ms}};
 }
 
 PauseOptions PausesOf(const BenchConfig& config) {
@@ -212,41 +210,6 @@ StageOutput PauseFineTuneStage(const StageContext& context,
                 {"ensemble_pause_pretrained_finetuned", ScoreEnsemble(c, tuned, d.test)},
                 {"ensemble_trained_on_recorded", ScoreEnsemble(c, scratch, d.test)}};
   });
-}
-
-void AddPauseRows(const StageContext& context, const StageOutput& tracked,
-                  const StageOutput& synthetic_run, const std::string& recorded_hash,
-                  const RunWindows& main, nlohmann::json* gap, nlohmann::json* timings,
-                  nlohmann::json* comparisons) {
-  const BenchConfig& c = *context.config;
-  if (PausesOf(c).per_throw <= 0 || main.recorded_folds.empty()) return;
-  std::vector<StageOutput> pretrained;
-  for (uint64_t seed : c.training.AllSeeds()) {
-    pretrained.push_back(PausePretrainStage(context, tracked, recorded_hash, main, seed));
-    (*timings)["pause_pretrain/seed" + std::to_string(seed)] = pretrained.back().compute_seconds;
-  }
-  const char* rows[] = {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"};
-  std::map<std::string, std::vector<json>> by_row;
-  for (int k = 0; k < static_cast<int>(main.recorded_folds.size()); ++k) {
-    const StageOutput fold = RecordedStage(context, synthetic_run, recorded_hash, main, k);
-    const StageOutput tuned = PauseFineTuneStage(context, pretrained, fold, recorded_hash, main, k);
-    (*timings)["pause_finetune/fold" + std::to_string(k)] = tuned.compute_seconds;
-    for (const char* row : rows) {
-      by_row[row].push_back(tuned.summary[row]["lstm"]);
-      (*gap)["folds"][static_cast<size_t>(k)][row] = tuned.summary[row]["lstm"]["spatial_rmse_px"];
-    }
-  }
-  for (auto& [row, scores] : by_row) (*gap)[row] = CombineScores(scores, c);
-  (*gap)["pauses"] = PausesJson(PausesOf(c));
-  (*gap)["ensemble_size"] = pretrained.size();
-  const std::pair<const char*, const char*> claims[] = {
-      {"ensemble_pause_pretrained_finetuned", "trained_on_recorded"},
-      {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"}};
-  for (const auto& [a, b] : claims) {
-    if (gap->contains(a) && gap->contains(b))
-      comparisons->push_back(Compare("recorded (k-fold): " + std::string(a) + " vs " + b, a,
-                                     (*gap)[a], b, (*gap)[b], c));
-  }
 }
 
 }  // namespace evtraj::study

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,8 @@ struct PauseOptions {
 // The pauses of a study: recorded.finetune.pauses (per_throw 0 by default: no pause rows; 1.5,
 // 10 and 500 ms were chosen on the recorded folds' validation throws, never their test throws).
 PauseOptions PausesOf(const BenchConfig& config);
+// {"per_throw", "min_ms", "max_ms"}: in stage keys and results.json.
+nlohmann::json PausesJson(const PauseOptions& options);
 
 // `track` with pauses: at each pause, a sample index in [1, size) drawn uniformly, every sample
 // from there on is delayed by the pause (the ball stays where it was meanwhile). Positions are
@@ -55,13 +58,5 @@ StageOutput PauseFineTuneStage(const StageContext& context,
                                const std::vector<StageOutput>& pretrained,
                                const StageOutput& recorded_fold, const std::string& recorded_hash,
                                const RunWindows& w, int fold);
-
-// The two ensemble rows of the sim-to-real table (`gap`, as SimToReal made it; its "folds"
-// entries get the rows' per-fold RMSE) and their comparisons with recorded-only training; nothing
-// when PausesOf(config).per_throw is 0.
-void AddPauseRows(const StageContext& context, const StageOutput& tracked,
-                  const StageOutput& synthetic_run, const std::string& recorded_hash,
-                  const RunWindows& main, nlohmann::json* gap, nlohmann::json* timings,
-                  nlohmann::json* comparisons);
 
 }  // namespace evtraj::study

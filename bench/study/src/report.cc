@@ -530,14 +530,23 @@ void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
     const SimToRealResult& gap = results.sim_to_real;
     md << "## Sim-to-real (recorded trajectories, " << gap.folds.size()
        << "-fold cross-validation by throw)\n\n"
-       << "Every recorded throw is tested once. Cells: mean ± std over folds; in brackets the "
-          "95 % bootstrap interval (over throws) of the RMSE pooled over all folds.\n\n"
+       << "Every recorded throw is tested once. Cells: mean ± std over "
+       << (gap.training_seeds > 1
+               ? "(training seed, fold) for the LSTM rows, each trained once per seed (" +
+                     std::to_string(gap.training_seeds) +
+                     " seeds), and over folds for the "
+                     "baselines"
+               : std::string("folds"))
+       << "; in brackets the 95 % bootstrap interval (over throws) of the RMSE pooled over "
+          "them.\n\n"
        << "| model | spatial RMSE (px) | temporal RMSE (ms) |\n|---|---|---|\n";
     const std::pair<const char*, const char*> models[] = {
         {"trained_on_recorded", "trained on recorded"},
         {"trained_on_synthetic", "trained on synthetic"},
         {"trained_on_synthetic_plus_recorded", "trained on synthetic + recorded"},
         {"pretrained_synthetic_finetuned_recorded", "synthetic pretrain → recorded fine-tune"},
+        {"pause_pretrained_finetuned",
+         "synthetic pretrain with tracker pauses → recorded fine-tune"},
         {"ensemble_trained_on_recorded", "trained on recorded, mean of the training seeds' models"},
         {"ensemble_pause_pretrained_finetuned",
          "synthetic pretrain with tracker pauses → recorded fine-tune, mean over the seeds"},
@@ -549,15 +558,20 @@ void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
       md << "| " << name << " | " << CellWithInterval(&it->second) << " | "
          << Cell(&it->second, "temporal_rmse_ms") << " |\n";
     }
-    std::string rates;
+    std::string rates;  // fold by fold, "/" between the seeds
     for (const SimToRealFoldResult& fold : gap.folds) {
-      if (std::isfinite(fold.finetune_learning_rate))
-        rates += (rates.empty() ? "" : ", ") + Fmt(fold.finetune_learning_rate, 4);
+      std::vector<double> chosen = fold.finetune_learning_rates;
+      if (chosen.empty()) chosen = {fold.finetune_learning_rate};
+      std::string cell;
+      for (double r : chosen)
+        if (std::isfinite(r)) cell += (cell.empty() ? "" : "/") + Fmt(r, 4);
+      if (!cell.empty()) rates += (rates.empty() ? "" : ", ") + cell;
     }
     if (!rates.empty()) {
       md << "\nFine-tuning starts from the synthetic model (its weights and normalisation); the "
             "learning rate and the epoch kept are chosen on each fold's validation throws, the "
-            "pretrained weights counting as epoch 0. Rates chosen, fold by fold: "
+            "pretrained weights counting as epoch 0. Rates chosen, fold by fold (seeds separated "
+            "by /): "
          << rates << ".\n";
     }
     md << "\n";

@@ -31,6 +31,7 @@
 #include "evtraj/study/fidelity_diagnosis.h"
 #include "pause_pretrain.h"
 #include "report.h"
+#include "sim_to_real.h"
 #include "stages.h"
 
 namespace evtraj::study {
@@ -117,12 +118,12 @@ json OffsetThrowIds(json score, int k) {
 
 // One run of the sweep: a training per data set and seed (figures mean ± std over them,
 // per-seed values kept) and the baselines on the same windows. `windows[k]` are data set k's.
-// `first` gets the first data set's first training (its model draws Fig. 3 and seeds the
-// sim-to-real stage).
+// `first_data_set` gets the first data set's trainings, one per seed (the first one's model draws
+// Fig. 3; each seeds its sim-to-real stages).
 json RunWithSeeds(const std::vector<std::unique_ptr<DataSet>>& data,
                   const std::string& recorded_hash, const std::vector<RunWindows>& windows,
                   const std::vector<uint64_t>& seeds, Progress* progress, json* timings,
-                  StageOutput* first) {
+                  std::vector<StageOutput>* first_data_set) {
   const BenchConfig& config = data[0]->config;
   const std::string label = windows[0].run.Label();
   const bool several = data.size() > 1;
@@ -138,7 +139,7 @@ json RunWithSeeds(const std::vector<std::unique_ptr<DataSet>>& data,
     for (uint64_t seed : seeds) {
       const StageOutput t = TrainStage(context, data[k]->tracked, recorded_hash, windows[k], seed);
       (*timings)["train/" + label + "/seed" + std::to_string(seed) + suffix(k)] = t.compute_seconds;
-      if (per_seed.empty()) *first = t;
+      if (k == 0) first_data_set->push_back(t);
       json brief = {{"seed", seed},
                     {"training",
                      {{"best_epoch", t.summary["training"]["best_epoch"]},
@@ -168,7 +169,7 @@ json RunWithSeeds(const std::vector<std::unique_ptr<DataSet>>& data,
       if (k == 0) fitted = b.summary["fitted"];
     }
   }
-  json run = first->summary;
+  json run = first_data_set->front().summary;
   run.erase("seed");
   run["seeds"] = per_seed;
   for (auto& [set, scores] : lstm_scores) run[set]["lstm"] = CombineScores(scores, config);
@@ -178,76 +179,6 @@ json RunWithSeeds(const std::vector<std::unique_ptr<DataSet>>& data,
       run[set][predictor] = several ? CombineScores(scores, config) : scores.front();
   if (config.baselines.enabled) run["baselines_fitted"] = fitted;
   return run;
-}
-
-// Sim-to-real on the recorded trajectories, k-fold by throw: every model's score pooled over
-// the folds, and its comparisons appended to `comparisons`.
-json SimToReal(const StageContext& context, const StageOutput& synthetic_run,
-               const std::string& recorded_hash, const RunWindows& main, json* timings,
-               json* comparisons) {
-  const BenchConfig& config = *context.config;
-  std::map<std::string, std::vector<json>> by_model;  // model -> per fold
-  json per_fold = json::array();
-  for (int k = 0; k < static_cast<int>(main.recorded_folds.size()); ++k) {
-    const StageOutput gap = RecordedStage(context, synthetic_run, recorded_hash, main, k);
-    (*timings)["recorded/fold" + std::to_string(k)] = gap.compute_seconds;
-    json brief = {{"fold", k}, {"test_throws", gap.summary["split"]["test"]}};
-    if (gap.summary.contains("finetune_learning_rate"))
-      brief["finetune_learning_rate"] = gap.summary["finetune_learning_rate"];
-    for (const char* model :
-         {"trained_on_recorded", "trained_on_synthetic", "trained_on_synthetic_plus_recorded",
-          "pretrained_synthetic_finetuned_recorded"}) {
-      for (const auto& [predictor, score] : gap.summary[model].items()) {
-        const std::string name = predictor == "lstm" ? std::string(model) : predictor;
-        by_model[name].push_back(score);
-        brief[name] = score["spatial_rmse_px"];
-      }
-    }
-    per_fold.push_back(brief);
-  }
-  json gap = {{"label", main.run.Label()}, {"folds", per_fold}};
-  for (auto& [model, scores] : by_model) gap[model] = CombineScores(scores, config);
-  const std::pair<const char*, const char*> claims[] = {
-      {"trained_on_recorded", "trained_on_synthetic"},
-      {"trained_on_synthetic", "ballistic"},
-      {"pretrained_synthetic_finetuned_recorded", "trained_on_recorded"},
-      {"trained_on_recorded", "ballistic"}};
-  for (const auto& [a, b] : claims) {
-    if (gap.contains(a) && gap.contains(b))
-      comparisons->push_back(Compare("recorded (k-fold): " + std::string(a) + " vs " + b, a, gap[a],
-                                     b, gap[b], config));
-  }
-  return gap;
-}
-
-// Fig. 5a trained and tested on the recorded trajectories (k-fold), each run's scores pooled
-// over the folds.
-json RecordedSweep(const StageContext& context, const std::vector<Track>& recorded,
-                   const std::string& recorded_hash, json* timings) {
-  const BenchConfig& config = *context.config;
-  json sweep = json::object();
-  for (const RunSlot& slot : StudySlots(config)) {
-    if (slot.figure != "fig5a") continue;
-    const RunSpec spec = ResolveSlot(config, slot, recorded);
-    const RunWindows w = SampleAndWindow(config, {}, recorded, spec);
-    std::map<std::string, std::vector<json>> scores;
-    json r;
-    for (int k = 0; k < static_cast<int>(w.recorded_folds.size()); ++k) {
-      const StageOutput f = RecordedSweepStage(context, recorded_hash, w, k);
-      (*timings)["recorded_sweep/" + spec.Label() + "/fold" + std::to_string(k)] =
-          f.compute_seconds;
-      if (r.is_null()) r = f.summary;
-      if (f.summary.contains("skipped")) continue;
-      for (const auto& [predictor, score] : f.summary["test"].items())
-        scores[predictor].push_back(score);
-    }
-    r.erase("fold");
-    r.erase("training");
-    r["test"] = json::object();
-    for (auto& [predictor, s] : scores) r["test"][predictor] = CombineScores(s, config);
-    sweep[spec.Label()] = r;
-  }
-  return sweep;
 }
 
 // "D = sweep D beats F = 5 ms" on one set of Fig. 5a runs, when both are in it.
@@ -287,12 +218,12 @@ void DescribeTracks(const BenchConfig& config, const std::vector<Track>& tracks,
   }
 }
 
-// The runs of the sweep: results.json's "runs" and "figures", the first seed's training of each
-// run (its model draws Fig. 3 and seeds the sim-to-real stage) and the main run's windows.
+// The runs of the sweep: results.json's "runs" and "figures", the first data set's trainings of
+// each run, one per seed (the first one's model draws Fig. 3) and the main run's windows.
 struct SweepOutput {
   json runs;
   json figures;
-  std::map<std::string, StageOutput> first;
+  std::map<std::string, std::vector<StageOutput>> trained;
   RunWindows main_windows;
 };
 SweepOutput RunSweep(const std::vector<std::unique_ptr<DataSet>>& data,
@@ -322,13 +253,13 @@ SweepOutput RunSweep(const std::vector<std::unique_ptr<DataSet>>& data,
   for (const auto& [figure, spec] : runs) {
     const std::string label = spec.Label();
     if (figure != "main") out.figures[figure].push_back(label);
-    if (out.first.count(label)) continue;
+    if (out.trained.count(label)) continue;
     // every data set with the windows resolved on the first (Fig. 5a: from its mean rates)
     std::vector<RunWindows> windows;
     for (const auto& d : data)
       windows.push_back(SampleAndWindow(d->config, d->tracks, recorded, spec));
     out.runs[label] = RunWithSeeds(data, recorded_hash, windows, config.RunSeeds(sweep_only[label]),
-                                   &progress, timings, &out.first[label]);
+                                   &progress, timings, &out.trained[label]);
     if (label == main_run.Label()) out.main_windows = std::move(windows[0]);
   }
   progress.Finish();
@@ -413,7 +344,8 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   const RunSpec main_run = MainRun(config);
   SweepOutput sweep = RunSweep(data, recorded, recorded_hash, &timings);
   const json& run_results = sweep.runs;
-  std::map<std::string, StageOutput>& done = sweep.first;
+  const std::vector<StageOutput>& main_trained = sweep.trained.at(main_run.Label());
+  const StageOutput& main_first = main_trained.front();
   const RunWindows& main_windows = sweep.main_windows;
   results["runs"] = sweep.runs;
   results["main_run"] = main_run.Label();
@@ -422,9 +354,9 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   // The paper's comparisons as paired tests over the same test throws.
   json comparisons = SyntheticComparisons(config, tracks, run_results);
   if (!recorded.empty() && config.recorded.cross_validation) {
-    results["sim_to_real"] = SimToReal(first_context, done.at(main_run.Label()), recorded_hash,
-                                       main_windows, &timings, &comparisons);
-    AddPauseRows(first_context, tracked, done.at(main_run.Label()), recorded_hash, main_windows,
+    results["sim_to_real"] =
+        SimToReal(first_context, main_trained, recorded_hash, main_windows, &timings, &comparisons);
+    AddPauseRows(first_context, tracked, main_first, recorded_hash, main_windows,
                  &results["sim_to_real"], &timings, &comparisons);
     results["recorded_fig5a"] = RecordedSweep(first_context, recorded, recorded_hash, &timings);
     CompareSpatialFixed("recorded Fig. 5a (k-fold)",
@@ -435,7 +367,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   results["comparisons"] = comparisons;
   if (config.endpoint.enabled)
     results["endpoint"] = EndPointStudy(first_context, tracked, tracked_throws, recorded_hash,
-                                        main_windows, done.at(main_run.Label()), &timings);
+                                        main_windows, main_first, &timings);
 
   double compute = 0;
   for (const auto& [stage, seconds] : timings.items())
@@ -445,10 +377,9 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - study_start).count();
   results["timings_s"] = timings;
 
-  WriteReport(
-      config, ParseStudyResults(results),
-      MakeReportInputs(config, tracks, recorded, main_windows, done.at(main_run.Label()).dir),
-      results_dir);
+  WriteReport(config, ParseStudyResults(results),
+              MakeReportInputs(config, tracks, recorded, main_windows, main_first.dir),
+              results_dir);
   WriteFileAtomic(results_dir / "results.json", results.dump(2) + "\n");
   return results;
 }

@@ -199,9 +199,15 @@ void Read(const Reader& r, FidelityRowResult* o) {
 
 void Read(const Reader& r, SimToRealResult* o, const json& raw) {
   r.Str("label", &o->label);
+  if (raw.contains("training_seeds")) {
+    std::vector<double> seeds;
+    r.Numbers("training_seeds", &seeds);
+    o->training_seeds = std::max<size_t>(1, seeds.size());
+  }
   r.List("folds", &o->folds, [](const Reader& c, SimToRealFoldResult* f) {
     c.Integer("fold", &f->fold);
     c.Num("finetune_learning_rate", &f->finetune_learning_rate);
+    c.Numbers("finetune_learning_rates", &f->finetune_learning_rates);
   });
   for (const auto& [name, value] : raw.items())
     if (value.is_object() && value.contains("spatial_rmse_px"))

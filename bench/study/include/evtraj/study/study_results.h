@@ -139,13 +139,15 @@ struct FidelityResult {
   std::vector<FidelityRowResult> rows;
 };
 
-// Sim-to-real over the recorded folds: each model's score pooled over folds.
+// Sim-to-real over the recorded folds: each model's score pooled over (training seed, fold).
 struct SimToRealFoldResult {
   int fold = 0;
-  double finetune_learning_rate = NAN;  // NAN: no fine-tuning
+  double finetune_learning_rate = NAN;          // the first seed's; NAN: no fine-tuning
+  std::vector<double> finetune_learning_rates;  // one per training seed (empty: one seed)
 };
 struct SimToRealResult {
   std::string label;
+  size_t training_seeds = 1;  // the LSTM rows' seeds (results made before seeds had them: 1)
   std::vector<SimToRealFoldResult> folds;
   std::map<std::string, ScoreResult> models;  // "trained_on_recorded", ..., "ballistic"
 };

@@ -1,0 +1,196 @@
+#include "sim_to_real.h"
+
+#include <map>
+#include <memory>
+
+#include "aggregate.h"
+#include "evtraj/core/learn/model_file.h"
+#include "evtraj/core/learn/predictor.h"
+#include "evtraj/core/util/error.h"
+#include "evtraj/study/score.h"
+#include "pause_pretrain.h"
+
+namespace evtraj::study {
+
+using json = nlohmann::json;
+
+namespace {
+
+// The study under training seed `seed` alone (the stages train with their config's first seed).
+// Held by unique_ptr: `context` points into `config`.
+struct SeedContext {
+  BenchConfig config;
+  StageContext context;
+};
+
+// One context per training seed, in config order; the first is the study's own, so its stages
+// keep the keys they had before the other seeds were trained.
+std::vector<std::unique_ptr<SeedContext>> SeedContexts(const StageContext& study) {
+  std::vector<std::unique_ptr<SeedContext>> out;
+  const std::vector<uint64_t> seeds = study.config->training.AllSeeds();
+  for (size_t j = 0; j < seeds.size(); ++j) {
+    auto s = std::make_unique<SeedContext>();
+    s->config = *study.config;
+    if (j > 0) s->config.training.seeds = {seeds[j]};
+    s->context = study;
+    s->context.config = &s->config;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+// Timing name of a seed's stage: the first seed's keeps the name it had with one seed.
+std::string SeedPart(const BenchConfig& config, size_t j) {
+  return j == 0 ? "" : "/seed" + std::to_string(config.training.AllSeeds()[j]);
+}
+
+double MeanOf(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0 : s / static_cast<double>(v.size());
+}
+
+void AppendClaims(const json& gap, const std::vector<std::pair<const char*, const char*>>& claims,
+                  const BenchConfig& config, json* comparisons) {
+  for (const auto& [a, b] : claims) {
+    if (gap.contains(a) && gap.contains(b))
+      comparisons->push_back(Compare("recorded (k-fold): " + std::string(a) + " vs " + b, a, gap[a],
+                                     b, gap[b], config));
+  }
+}
+
+}  // namespace
+
+json SimToReal(const StageContext& context, const std::vector<StageOutput>& synthetic_runs,
+               const std::string& recorded_hash, const RunWindows& main, json* timings,
+               json* comparisons) {
+  const BenchConfig& config = *context.config;
+  const auto seeds = SeedContexts(context);
+  EVTRAJ_CHECK(synthetic_runs.size() == seeds.size(), "sim-to-real: ", synthetic_runs.size(),
+               " synthetic trainings for ", seeds.size(), " training seeds");
+  std::map<std::string, std::vector<json>> by_model;  // model -> per (seed, fold)
+  json per_fold = json::array();
+  for (int k = 0; k < static_cast<int>(main.recorded_folds.size()); ++k) {
+    json brief = {{"fold", k}};
+    std::map<std::string, std::vector<double>> fold_rmse;  // model -> per seed
+    json rates = json::array();
+    for (size_t j = 0; j < seeds.size(); ++j) {
+      const StageOutput gap =
+          RecordedStage(seeds[j]->context, synthetic_runs[j], recorded_hash, main, k);
+      (*timings)["recorded/fold" + std::to_string(k) + SeedPart(config, j)] = gap.compute_seconds;
+      if (j == 0) {
+        brief["test_throws"] = gap.summary["split"]["test"];
+        if (gap.summary.contains("finetune_learning_rate"))
+          brief["finetune_learning_rate"] = gap.summary["finetune_learning_rate"];
+      }
+      if (gap.summary.contains("finetune_learning_rate"))
+        rates.push_back(gap.summary["finetune_learning_rate"]);
+      for (const char* model :
+           {"trained_on_recorded", "trained_on_synthetic", "trained_on_synthetic_plus_recorded",
+            "pretrained_synthetic_finetuned_recorded"}) {
+        for (const auto& [predictor, score] : gap.summary[model].items()) {
+          const bool lstm = predictor == "lstm";
+          if (!lstm && j > 0) continue;  // a baseline has no seed: once per fold
+          const std::string name = lstm ? std::string(model) : predictor;
+          by_model[name].push_back(score);
+          fold_rmse[name].push_back(score["spatial_rmse_px"].get<double>());
+        }
+      }
+    }
+    for (const auto& [name, values] : fold_rmse) {
+      brief[name] = MeanOf(values);
+      if (seeds.size() > 1) brief["per_seed"][name] = values;
+    }
+    if (seeds.size() > 1) brief["finetune_learning_rates"] = rates;
+    per_fold.push_back(brief);
+  }
+  json gap = {{"label", main.run.Label()},
+              {"folds", per_fold},
+              {"training_seeds", config.training.AllSeeds()}};
+  for (auto& [model, scores] : by_model) gap[model] = CombineScores(scores, config);
+  AppendClaims(gap,
+               {{"trained_on_recorded", "trained_on_synthetic"},
+                {"trained_on_synthetic", "ballistic"},
+                {"pretrained_synthetic_finetuned_recorded", "trained_on_recorded"},
+                {"trained_on_synthetic_plus_recorded", "trained_on_recorded"},
+                {"trained_on_recorded", "ballistic"}},
+               config, comparisons);
+  return gap;
+}
+
+void AddPauseRows(const StageContext& context, const StageOutput& tracked,
+                  const StageOutput& synthetic_run, const std::string& recorded_hash,
+                  const RunWindows& main, json* gap, json* timings, json* comparisons) {
+  const BenchConfig& c = *context.config;
+  if (PausesOf(c).per_throw <= 0 || main.recorded_folds.empty()) return;
+  const std::vector<uint64_t> seeds = c.training.AllSeeds();
+  std::vector<StageOutput> pretrained;
+  for (uint64_t seed : seeds) {
+    pretrained.push_back(PausePretrainStage(context, tracked, recorded_hash, main, seed));
+    (*timings)["pause_pretrain/seed" + std::to_string(seed)] = pretrained.back().compute_seconds;
+  }
+  const char* ensembles[] = {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"};
+  const char* single = "pause_pretrained_finetuned";
+  std::map<std::string, std::vector<json>> by_row;
+  for (int k = 0; k < static_cast<int>(main.recorded_folds.size()); ++k) {
+    const StageOutput fold = RecordedStage(context, synthetic_run, recorded_hash, main, k);
+    const StageOutput tuned = PauseFineTuneStage(context, pretrained, fold, recorded_hash, main, k);
+    (*timings)["pause_finetune/fold" + std::to_string(k)] = tuned.compute_seconds;
+    json& brief = (*gap)["folds"][static_cast<size_t>(k)];
+    for (const char* row : ensembles) {
+      by_row[row].push_back(tuned.summary[row]["lstm"]);
+      brief[row] = tuned.summary[row]["lstm"]["spatial_rmse_px"];
+    }
+    // each seed's fine-tuned model alone, scored as every single-model row
+    const WindowSet& test = main.recorded_folds.at(static_cast<size_t>(k)).test;
+    std::vector<double> members;
+    for (size_t j = 0; j < seeds.size(); ++j) {
+      const Seq2SeqModel m = LoadModel(tuned.dir / ("model_finetuned-" + std::to_string(j)));
+      json score = ScoreJson(c, test, PredictWindows(m, test));
+      members.push_back(score["spatial_rmse_px"].get<double>());
+      by_row[single].push_back(std::move(score));
+    }
+    brief[single] = MeanOf(members);
+    if (seeds.size() > 1) brief["per_seed"][single] = members;
+  }
+  for (auto& [row, scores] : by_row) (*gap)[row] = CombineScores(scores, c);
+  (*gap)["pauses"] = PausesJson(PausesOf(c));
+  (*gap)["ensemble_size"] = pretrained.size();
+  AppendClaims(*gap,
+               {{single, "trained_on_recorded"},
+                {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"}},
+               c, comparisons);
+}
+
+json RecordedSweep(const StageContext& context, const std::vector<Track>& recorded,
+                   const std::string& recorded_hash, json* timings) {
+  const BenchConfig& config = *context.config;
+  const auto seeds = SeedContexts(context);
+  json sweep = json::object();
+  for (const RunSlot& slot : StudySlots(config)) {
+    if (slot.figure != "fig5a") continue;
+    const RunSpec spec = ResolveSlot(config, slot, recorded);
+    const RunWindows w = SampleAndWindow(config, {}, recorded, spec);
+    std::map<std::string, std::vector<json>> scores;
+    json r;
+    for (int k = 0; k < static_cast<int>(w.recorded_folds.size()); ++k) {
+      for (size_t j = 0; j < seeds.size(); ++j) {
+        const StageOutput f = RecordedSweepStage(seeds[j]->context, recorded_hash, w, k);
+        (*timings)["recorded_sweep/" + spec.Label() + "/fold" + std::to_string(k) +
+                   SeedPart(config, j)] = f.compute_seconds;
+        if (r.is_null()) r = f.summary;
+        if (f.summary.contains("skipped")) continue;
+        for (const auto& [predictor, score] : f.summary["test"].items())
+          if (predictor == "lstm" || j == 0) scores[predictor].push_back(score);
+      }
+    }
+    r.erase("fold");
+    r.erase("training");
+    r["test"] = json::object();
+    for (auto& [predictor, s] : scores) r["test"][predictor] = CombineScores(s, config);
+    sweep[spec.Label()] = r;
+  }
+  return sweep;
+}
+
+}  // namespace evtraj::study
