@@ -420,8 +420,10 @@ void Fig5aMarkdown(const BenchConfig& config, const StudyResults& results, std::
      << "![fig5b](fig5b_rate_over_time.png)\n\n";
   if (!results.recorded_fig5a.empty()) {
     md << "### The same comparison on the recorded trajectories\n\n"
-       << "Trained and tested on the 70 real trajectories (70/10/20 split of throws, with flips); "
-          "windows span the same times at each sampling's mean rate on them. Cells as above.\n\n"
+       << "Trained and tested on the recorded trajectories, " << config.recorded.folds
+       << "-fold cross-validation by throw (every throw tested once; with flips); windows span "
+          "the same times at each sampling's mean rate on them. Cells: mean ± std over (training "
+          "seed, fold) for the LSTM, over folds for the baselines.\n\n"
        << "| strategy | mean rate (Hz) | w_in | w_out | LSTM | constant velocity | ballistic + "
           "bounce |\n"
        << "|---|---|---|---|---|---|---|\n";
