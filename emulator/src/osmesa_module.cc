@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "evtraj/core/util/error.h"
@@ -26,13 +27,6 @@ constexpr double kNearM = 0.01;
 constexpr double kFarM = 1000.0;
 // The floor is drawn as a square of this half size around the table.
 constexpr double kFloorHalfSizeM = 400.0;
-// Sphere tessellations (slices; stacks = slices / 2), the finest first; a ball is drawn with the
-// coarsest whose edges are at most kMaxSphereEdgePx long in the image.
-constexpr int kSphereSlices[] = {64, 48, 32, 24, 16, 12};
-constexpr int kNumSphereLevels = 6;
-// Stencil values: which planar receiver is visible at a pixel, +1 once in a ball's shadow.
-constexpr GLint kStencilFloor = 1;
-constexpr GLint kStencilTop = 3;
 
 // 16-bit colour buffer: 1.4x faster than GL_FLOAT in llvmpipe (bench/micro/emulator_benchmark.cc)
 // and its 1/65535 step is far below any contrast threshold; 8 bits would band dark surfaces.
@@ -44,6 +38,115 @@ constexpr double kPixelMax = 65535.0;
 #define GL_RGBA32F_ARB 0x8814
 #endif
 
+// GLSL 1.20 (llvmpipe's compatibility context). Every fragment shader casts its pixel's ray as
+// the analytic renderer does: through the pixel centre (u, v) = (x - 0.5, H - y - 0.5) of
+// gl_FragCoord, camera frame (x right, y down, z forward).
+constexpr const char* kRayGlsl = R"(#version 120
+uniform vec4 intrinsics;  // fx, fy, cx, cy (px)
+uniform float height_px;
+vec3 CameraRay() {
+  return vec3((gl_FragCoord.x - 0.5 - intrinsics.z) / intrinsics.x,
+              (height_px - gl_FragCoord.y - 0.5 - intrinsics.w) / intrinsics.y, 1.0);
+}
+)";
+
+// The floor or the table top: the plane z = plane_z where the pixel's ray meets it, its checker
+// cell, and whether the ray from that point towards the light meets a ball whose centre is above
+// the plane (shading.h's InBallShadow). Drawn as the receiver's quad, so depth and occlusion are
+// the quad's.
+constexpr const char* kReceiverGlsl = R"(
+uniform mat3 world_from_camera;
+uniform vec3 eye;
+uniform float plane_z;
+uniform vec3 to_light;
+uniform float cell_m;   // checker cell size, 0 = uniform
+uniform vec2 lit;       // scaled luminance of an even, odd cell in light
+uniform vec2 shadowed;  // ... and in shadow
+uniform vec4 balls[BALL_SLOTS];  // world centre, radius; NUM_BALLS used
+void main() {
+  vec3 d = world_from_camera * CameraRay();
+  vec3 p = eye + d * ((plane_z - eye.z) / d.z);
+  bool odd = cell_m > 0.0 && mod(floor(p.x / cell_m) + floor(p.y / cell_m), 2.0) != 0.0;
+  bool shadow = false;
+  for (int i = 0; i < NUM_BALLS; ++i) {
+    vec3 w = balls[i].xyz - p;
+    float along = dot(w, to_light);
+    shadow = shadow || (balls[i].z > plane_z && along > 0.0 &&
+                        dot(w, w) - along * along < balls[i].w * balls[i].w);
+  }
+  vec2 v = shadow ? shadowed : lit;
+  float c = odd ? v.y : v.x;
+  gl_FragColor = vec4(c, c, c, 1.0);
+}
+)";
+
+// A ball, drawn as a quad over its image bound: the nearest intersection of the pixel's ray with
+// the sphere (discarded on a miss), Lambert-shaded, at its exact depth.
+constexpr const char* kBallGlsl = R"(
+uniform vec4 sphere;    // camera-frame centre, radius
+uniform vec3 to_light;  // camera frame
+uniform vec2 shade;     // scaled ambient and directional luminance
+uniform vec2 depth_ab;  // window depth = a + b / z
+void main() {
+  vec3 d = normalize(CameraRay());
+  // the squared half chord from the ray's distance to the centre: no cancellation near the rim
+  float along = dot(sphere.xyz, d);
+  vec3 off_ray = sphere.xyz - along * d;
+  float disc = sphere.w * sphere.w - dot(off_ray, off_ray);
+  if (disc < 0.0) discard;
+  float t = along - sqrt(disc);
+  if (t <= 0.0) discard;
+  vec3 p = t * d;
+  vec3 n = (p - sphere.xyz) / sphere.w;
+  float c = shade.x + shade.y * max(0.0, dot(n, to_light));
+  gl_FragColor = vec4(c, c, c, 1.0);
+  gl_FragDepth = depth_ab.x + depth_ab.y / p.z;
+}
+)";
+
+constexpr const char* kTransformGlsl = R"(#version 120
+void main() { gl_Position = ftransform(); }
+)";
+constexpr const char* kPassThroughGlsl = R"(#version 120
+void main() { gl_Position = gl_Vertex; }
+)";
+
+GLuint CompileShader(GLenum type, const std::vector<const char*>& sources) {
+  const GLuint id = glCreateShader(type);
+  glShaderSource(id, static_cast<GLsizei>(sources.size()), sources.data(), nullptr);
+  glCompileShader(id);
+  GLint ok = 0;
+  glGetShaderiv(id, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048] = {};
+    glGetShaderInfoLog(id, sizeof log, nullptr, log);
+    Fail("OSMesa renderer: GLSL compilation failed (GL ",
+         reinterpret_cast<const char*>(glGetString(GL_VERSION)), "): ", log);
+  }
+  return id;
+}
+
+GLuint LinkProgram(const char* vertex, const std::vector<const char*>& fragment) {
+  const GLuint id = glCreateProgram();
+  glAttachShader(id, CompileShader(GL_VERTEX_SHADER, {vertex}));
+  glAttachShader(id, CompileShader(GL_FRAGMENT_SHADER, fragment));
+  glLinkProgram(id);
+  GLint ok = 0;
+  glGetProgramiv(id, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[2048] = {};
+    glGetProgramInfoLog(id, sizeof log, nullptr, log);
+    Fail("OSMesa renderer: GLSL link failed: ", log);
+  }
+  return id;
+}
+
+GLint Uniform(GLuint program, const char* name) {
+  const GLint at = glGetUniformLocation(program, name);
+  EVTRAJ_CHECK(at >= 0, "OSMesa renderer: shader has no uniform ", name);
+  return at;
+}
+
 }  // namespace
 
 struct Impl {
@@ -53,15 +156,12 @@ struct Impl {
   std::vector<Pixel> readback;  // RGBA of the last region drawn, its bottom row first
   // GL colours clamp at 1: the whole image is drawn scaled by `scale` and divided back
   double scale = 1.0;
-  GLuint floor_texture = 0, table_texture = 0;
-  // unit spheres as triangle strips, one per stack: positions = normals; level l starts at
-  // float sphere_begin[l]
-  std::vector<float> sphere;
-  int sphere_begin[kNumSphereLevels] = {};
-  // the meshes in a GL buffer (client arrays would be copied at every draw)
-  GLuint sphere_buffer = 0;
+  GLuint table_texture = 0;  // the table's sides (fixed-function)
+  // shader programs, and the uniforms a frame sets: the balls of each receiver, one ball's sphere
+  GLuint floor_program = 0, top_program = 0, ball_program = 0;
+  GLint floor_balls = -1, top_balls = -1, ball_sphere = -1;
+  std::vector<float> ball_uniforms;  // (centre, radius) per ball, world frame
   int width = 0, height = 0;
-  double max_sphere_edge_px = 0;
   footprint::View view;
 
   void MakeCurrent() {
@@ -74,16 +174,17 @@ struct Impl {
   void DrawFloor();
   void DrawTableTop();
   void DrawTableSides();
-  int SphereLevel(const Eigen::Vector3d& c, double r) const;
-  void DrawSphere(int level);
+  // The programs, with the uniforms no frame changes.
+  void CreatePrograms();
+  void SetRayUniforms(GLuint program);
+  GLuint ReceiverProgram(const scene::Appearance& a, double plane_z, const char* num_balls);
+  // The ball's quad: its image bound, clipped to the image (empty when it cannot be seen).
+  PixelRect SphereRect(const Eigen::Vector3d& c, double r) const;
+  void DrawBall(const Eigen::Vector3d& c, double r, double albedo, const PixelRect& rect);
   // The state no frame changes (camera, light, tests), set once: every GL state change is
   // validated again at the next draw.
   void SetFixedState();
   void Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region);
-  // False when nothing of `what` (receiver 0 = the floor's shadow, 1 = the table top's, -1 = the
-  // sphere) of ball b can fall inside `region`: its pass can be skipped.
-  bool Touches(const scene::SceneSnapshot& snapshot, size_t b, int what,
-               const PixelRect& region) const;
 };
 
 GLuint Impl::CheckerTexture(const scene::Appearance& a, double* base_albedo) {
@@ -127,27 +228,23 @@ void Vertex(double x, double y, double z, double s, double t, double cell) {
 }  // namespace
 
 void Impl::DrawFloor() {
-  const auto& a = scene.floor.appearance;
   const double cx = scene.table.top_center_m.x(), cy = scene.table.top_center_m.y();
   const double r = kFloorHalfSizeM;
   glBegin(GL_QUADS);
-  glNormal3d(0, 0, 1);
-  Vertex(cx - r, cy - r, 0, cx - r, cy - r, a.checker_size_m);
-  Vertex(cx + r, cy - r, 0, cx + r, cy - r, a.checker_size_m);
-  Vertex(cx + r, cy + r, 0, cx + r, cy + r, a.checker_size_m);
-  Vertex(cx - r, cy + r, 0, cx - r, cy + r, a.checker_size_m);
+  glVertex3d(cx - r, cy - r, 0);
+  glVertex3d(cx + r, cy - r, 0);
+  glVertex3d(cx + r, cy + r, 0);
+  glVertex3d(cx - r, cy + r, 0);
   glEnd();
 }
 
 void Impl::DrawTableTop() {
-  const double s = scene.table.appearance.checker_size_m;
   const Eigen::Vector3d lo = TableMin(scene.table), hi = TableMax(scene.table);
   glBegin(GL_QUADS);
-  glNormal3d(0, 0, 1);
-  Vertex(lo.x(), lo.y(), hi.z(), lo.x(), lo.y(), s);
-  Vertex(hi.x(), lo.y(), hi.z(), hi.x(), lo.y(), s);
-  Vertex(hi.x(), hi.y(), hi.z(), hi.x(), hi.y(), s);
-  Vertex(lo.x(), hi.y(), hi.z(), lo.x(), hi.y(), s);
+  glVertex3d(lo.x(), lo.y(), hi.z());
+  glVertex3d(hi.x(), lo.y(), hi.z());
+  glVertex3d(hi.x(), hi.y(), hi.z());
+  glVertex3d(lo.x(), hi.y(), hi.z());
   glEnd();
 }
 
@@ -180,44 +277,84 @@ void Impl::DrawTableSides() {
   glEnd();
 }
 
-int Impl::SphereLevel(const Eigen::Vector3d& c, double r) const {
-  if (max_sphere_edge_px <= 0) return 0;
-  const double depth = (scene.camera.T_world_camera.inverse() * c).z();
-  if (depth <= 2 * r) return 0;
-  // image radius, and the slices that keep edges of the silhouette within the bound
-  const double radius_px = std::max(scene.camera.fx_px, scene.camera.fy_px) * r / (depth - r);
-  const double slices = 2 * M_PI * radius_px / max_sphere_edge_px;
-  int level = 0;
-  while (level + 1 < kNumSphereLevels && kSphereSlices[level + 1] >= slices) ++level;
-  return level;
+void Impl::SetRayUniforms(GLuint program) {
+  const auto& cam = scene.camera;
+  glUseProgram(program);
+  glUniform4f(Uniform(program, "intrinsics"), static_cast<float>(cam.fx_px),
+              static_cast<float>(cam.fy_px), static_cast<float>(cam.cx_px),
+              static_cast<float>(cam.cy_px));
+  glUniform1f(Uniform(program, "height_px"), static_cast<float>(height));
 }
 
-void Impl::DrawSphere(int level) {
-  glEnableClientState(GL_VERTEX_ARRAY);
-  glEnableClientState(GL_NORMAL_ARRAY);
-  glBindBuffer(GL_ARRAY_BUFFER, sphere_buffer);
-  const auto* mesh = reinterpret_cast<const void*>(sizeof(float) * sphere_begin[level]);
-  glVertexPointer(3, GL_FLOAT, 0, mesh);
-  glNormalPointer(GL_FLOAT, 0, mesh);
-  const int slices = kSphereSlices[level];
-  const int per_strip = 2 * (slices + 1);
-  for (int k = 0; k < slices / 2; ++k) glDrawArrays(GL_TRIANGLE_STRIP, k * per_strip, per_strip);
-  glBindBuffer(GL_ARRAY_BUFFER, 0);
-  glDisableClientState(GL_NORMAL_ARRAY);
-  glDisableClientState(GL_VERTEX_ARRAY);
+GLuint Impl::ReceiverProgram(const scene::Appearance& a, double plane_z, const char* num_balls) {
+  const GLuint p = LinkProgram(kTransformGlsl, {kRayGlsl, num_balls, kReceiverGlsl});
+  SetRayUniforms(p);
+  const auto& light = scene.lighting;
+  const Eigen::Matrix3f R = scene.camera.T_world_camera.linear().cast<float>();
+  glUniformMatrix3fv(Uniform(p, "world_from_camera"), 1, GL_FALSE, R.data());
+  const Eigen::Vector3f eye = view.eye.cast<float>();
+  glUniform3fv(Uniform(p, "eye"), 1, eye.data());
+  glUniform1f(Uniform(p, "plane_z"), static_cast<float>(plane_z));
+  const Eigen::Vector3f l = ToLight(light).cast<float>();
+  glUniform3fv(Uniform(p, "to_light"), 1, l.data());
+  // the analytic renderer's values (shading.h's CheckerFactor), scaled
+  const bool checker = a.checker_size_m > 0;
+  glUniform1f(Uniform(p, "cell_m"), checker ? static_cast<float>(a.checker_size_m) : 0.f);
+  const double odd = checker ? a.checker_contrast : 1.0;
+  const double in_light =
+      light.ambient + light.directional_intensity * std::max(0.0, -view.light_dir.z());
+  const double k = scale * a.albedo;
+  glUniform2f(Uniform(p, "lit"), static_cast<float>(k * in_light),
+              static_cast<float>(k * odd * in_light));
+  glUniform2f(Uniform(p, "shadowed"), static_cast<float>(k * light.ambient),
+              static_cast<float>(k * odd * light.ambient));
+  return p;
 }
 
-bool Impl::Touches(const scene::SceneSnapshot& snapshot, size_t b, int what,
-                   const PixelRect& region) const {
-  const Eigen::Vector3d& c = snapshot.balls[b].position_m;
-  const double r = scene.balls[b].radius_m;
+void Impl::CreatePrograms() {
+  const size_t n = scene.balls.size();
+  const std::string num_balls = "#define NUM_BALLS " + std::to_string(n) + "\n#define BALL_SLOTS " +
+                                std::to_string(std::max<size_t>(1, n)) + "\n";
+  floor_program = ReceiverProgram(scene.floor.appearance, 0.0, num_balls.c_str());
+  floor_balls = Uniform(floor_program, "balls[0]");
+  top_program =
+      ReceiverProgram(scene.table.appearance, scene.table.top_center_m.z(), num_balls.c_str());
+  top_balls = Uniform(top_program, "balls[0]");
+
+  ball_program = LinkProgram(kPassThroughGlsl, {kRayGlsl, kBallGlsl});
+  SetRayUniforms(ball_program);
+  ball_sphere = Uniform(ball_program, "sphere");
+  const Eigen::Vector3f l = (view.T_camera_world.linear() * ToLight(scene.lighting)).cast<float>();
+  glUniform3fv(Uniform(ball_program, "to_light"), 1, l.data());
+  // window depth of camera depth z: (1 + z_ndc) / 2 with the projection's depth row
+  const auto m = osmesa_module::ProjectionMatrix(scene.camera, kNearM, kFarM);
+  glUniform2f(Uniform(ball_program, "depth_ab"), static_cast<float>(0.5 * (1 - m[10])),
+              static_cast<float>(0.5 * m[14]));
+  glUseProgram(0);
+  ball_uniforms.assign(4 * std::max<size_t>(1, scene.balls.size()), 0.f);
+}
+
+PixelRect Impl::SphereRect(const Eigen::Vector3d& c, double r) const {
   footprint::ImageBox box;
-  const bool bounded = what < 0 ? view.AddSphere(c, r, &box) : view.AddShadow(c, r, what, &box);
-  if (!bounded) return true;
-  const PixelRect p = box.Pixels(width, height);
-  return !PixelRect{std::max(p.x0, region.x0), std::max(p.y0, region.y0), std::min(p.x1, region.x1),
-                    std::min(p.y1, region.y1)}
-              .empty();
+  if (!view.AddSphere(c, r, &box)) return {0, 0, width, height};
+  return box.Pixels(width, height);
+}
+
+void Impl::DrawBall(const Eigen::Vector3d& c, double r, double albedo, const PixelRect& rect) {
+  const auto& light = scene.lighting;
+  const Eigen::Vector3f q = (view.T_camera_world * c).cast<float>();
+  glUniform4f(ball_sphere, q.x(), q.y(), q.z(), static_cast<float>(r));
+  glUniform2f(Uniform(ball_program, "shade"), static_cast<float>(scale * albedo * light.ambient),
+              static_cast<float>(scale * albedo * light.directional_intensity));
+  // the rectangle's pixels in normalised device coordinates (GL rows count from the bottom)
+  const double x0 = 2.0 * rect.x0 / width - 1, x1 = 2.0 * rect.x1 / width - 1;
+  const double y0 = 1 - 2.0 * rect.y1 / height, y1 = 1 - 2.0 * rect.y0 / height;
+  glBegin(GL_QUADS);
+  glVertex2d(x0, y0);
+  glVertex2d(x1, y0);
+  glVertex2d(x1, y1);
+  glVertex2d(x0, y1);
+  glEnd();
 }
 
 void Impl::SetFixedState() {
@@ -233,7 +370,8 @@ void Impl::SetFixedState() {
   view = view * scene.camera.T_world_camera.inverse().matrix();
   glLoadMatrixd(view.data());
 
-  // lighting: ambient through the light model, the directional light as GL_LIGHT0
+  // the table's sides (fixed-function): ambient through the light model, the directional light
+  // as GL_LIGHT0, the checker as a texture
   const Eigen::Vector3d l = ToLight(light);
   const float position[4] = {static_cast<float>(l.x()), static_cast<float>(l.y()),
                              static_cast<float>(l.z()), 0};
@@ -250,120 +388,52 @@ void Impl::SetFixedState() {
   glLightfv(GL_LIGHT0, GL_SPECULAR, zero4);
   glLightModelfv(GL_LIGHT_MODEL_AMBIENT, ambient4);
   glShadeModel(GL_SMOOTH);
+  double table_albedo = 0;
+  table_texture = CheckerTexture(scene.table.appearance, &table_albedo);
+  SetMaterial(table_albedo);
+  glEnable(GL_TEXTURE_2D);
+  glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDisable(GL_CULL_FACE);
-  glEnable(GL_RESCALE_NORMAL);
-  glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
+  glClearColor(0, 0, 0, 1);
+  glEnable(GL_SCISSOR_TEST);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
 }
 
 void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
   // only the region (GL window rows count from the bottom); clears respect the scissor too
-  glEnable(GL_SCISSOR_TEST);
   glScissor(region.x0, height - region.y1, region.x1 - region.x0, region.y1 - region.y0);
-  glClearColor(0, 0, 0, 1);
-  glClearStencil(0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-  glEnable(GL_STENCIL_TEST);
-  glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 
-  double floor_albedo = 0, table_albedo = 0;
-  const auto& fa = scene.floor.appearance;
-  const auto& ta = scene.table.appearance;
-  floor_albedo = fa.albedo * std::max(1.0, fa.checker_size_m > 0 ? fa.checker_contrast : 1.0);
-  table_albedo = ta.albedo * std::max(1.0, ta.checker_size_m > 0 ? ta.checker_contrast : 1.0);
-
-  // surfaces, each marking the stencil with what is visible
-  glEnable(GL_TEXTURE_2D);
-  glBindTexture(GL_TEXTURE_2D, floor_texture);
-  SetMaterial(floor_albedo);
-  glStencilFunc(GL_ALWAYS, kStencilFloor, 0xff);
-  DrawFloor();
-  glBindTexture(GL_TEXTURE_2D, table_texture);
-  SetMaterial(table_albedo);
-  glStencilFunc(GL_ALWAYS, kStencilTop, 0xff);
-  DrawTableTop();
-  glStencilFunc(GL_ALWAYS, 0, 0xff);
-  DrawTableSides();
-  glDisable(GL_TEXTURE_2D);
+  // the receivers, with the shadows of this frame's balls
   for (size_t b = 0; b < scene.balls.size(); ++b) {
-    if (!Touches(snapshot, b, -1, region)) continue;
-    SetMaterial(scene.balls[b].appearance.albedo);
-    const Eigen::Vector3d c = snapshot.balls[b].position_m;
-    const double r = scene.balls[b].radius_m;
-    glPushMatrix();
-    glTranslated(c.x(), c.y(), c.z());
-    glScaled(r, r, r);
-    DrawSphere(SphereLevel(c, r));
-    glPopMatrix();
+    const Eigen::Vector3f c = snapshot.balls[b].position_m.cast<float>();
+    std::copy_n(c.data(), 3, &ball_uniforms[4 * b]);
+    ball_uniforms[4 * b + 3] = static_cast<float>(scene.balls[b].radius_m);
   }
+  const auto n = static_cast<GLsizei>(scene.balls.size());
+  glUseProgram(floor_program);
+  if (n > 0) glUniform4fv(floor_balls, n, ball_uniforms.data());
+  DrawFloor();
+  glUseProgram(top_program);
+  if (n > 0) glUniform4fv(top_balls, n, ball_uniforms.data());
+  DrawTableTop();
+  glUseProgram(0);
+  DrawTableSides();
 
-  // shadows: project each ball onto the receiver plane along the light, where that receiver
-  // is visible (stencil), then redraw those pixels with ambient light only
-  const Eigen::Vector3d dir = scene.lighting.direction.normalized();
-  if (dir.z() < -1e-9) {
-    const double top_z = scene.table.top_center_m.z();
-    for (const auto& [plane_z, id] :
-         {std::pair{0.0, kStencilFloor}, std::pair{top_z, kStencilTop}}) {
-      // only the balls whose shadow on this receiver can reach the region
-      const int receiver = id == kStencilFloor ? 0 : 1;
-      bool any = false;
-      for (size_t b = 0; b < scene.balls.size() && !any; ++b) {
-        any = snapshot.balls[b].position_m.z() > plane_z && Touches(snapshot, b, receiver, region);
-      }
-      if (!any) continue;
-      // the stencil pass needs coverage only: no lighting, and one face of the flattened sphere
-      // (its faces towards and away from the light each tile the same shadow polygon, and the
-      // first fragment at a pixel moves its stencil off `id`, so the second never counted)
-      glDisable(GL_DEPTH_TEST);
-      glDisable(GL_LIGHTING);
-      glEnable(GL_CULL_FACE);
-      glCullFace(GL_BACK);
-      glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-      glStencilFunc(GL_EQUAL, id, 0xff);
-      glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-      for (size_t b = 0; b < scene.balls.size(); ++b) {
-        const Eigen::Vector3d c = snapshot.balls[b].position_m;
-        if (c.z() <= plane_z) continue;
-        const double r = scene.balls[b].radius_m;
-        // column-major: x' = x - dx/dz (z - h), y' = y - dy/dz (z - h), z' = h
-        const double kx = dir.x() / dir.z(), ky = dir.y() / dir.z();
-        const double shadow[16] = {
-            1, 0, 0, 0, 0, 1, 0, 0, -kx, -ky, 0, 0, kx * plane_z, ky * plane_z, plane_z, 1};
-        glPushMatrix();
-        glMultMatrixd(shadow);
-        glTranslated(c.x(), c.y(), c.z());
-        glScaled(r, r, r);
-        DrawSphere(SphereLevel(c, r));
-        glPopMatrix();
-      }
-      glDisable(GL_CULL_FACE);
-      glEnable(GL_LIGHTING);
-      glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-      {
-        glStencilFunc(GL_EQUAL, id + 1, 0xff);
-        glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
-        glDisable(GL_LIGHT0);
-        glEnable(GL_TEXTURE_2D);
-        if (id == kStencilFloor) {
-          glBindTexture(GL_TEXTURE_2D, floor_texture);
-          SetMaterial(floor_albedo);
-          DrawFloor();
-        } else {
-          glBindTexture(GL_TEXTURE_2D, table_texture);
-          SetMaterial(table_albedo);
-          DrawTableTop();
-        }
-        glDisable(GL_TEXTURE_2D);
-        glEnable(GL_LIGHT0);
-      }
-      glEnable(GL_DEPTH_TEST);
-    }
+  // the balls whose image meets the region
+  glUseProgram(ball_program);
+  for (size_t b = 0; b < scene.balls.size(); ++b) {
+    const PixelRect rect = SphereRect(snapshot.balls[b].position_m, scene.balls[b].radius_m);
+    const PixelRect part{std::max(rect.x0, region.x0), std::max(rect.y0, region.y0),
+                         std::min(rect.x1, region.x1), std::min(rect.y1, region.y1)};
+    if (part.empty()) continue;
+    DrawBall(snapshot.balls[b].position_m, scene.balls[b].radius_m,
+             scene.balls[b].appearance.albedo, rect);
   }
-  glDisable(GL_STENCIL_TEST);
-  glDisable(GL_SCISSOR_TEST);
+  glUseProgram(0);
   // read back only the region (glFinish would copy the whole colour buffer to `buffer`)
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadPixels(region.x0, height - region.y1, region.x1 - region.x0, region.y1 - region.y0, GL_RGBA,
                kPixelType, readback.data());
 }
@@ -375,9 +445,8 @@ std::mutex& ContextMutex() {
   return m;
 }
 
-void Create(Impl& s, const scene::SceneModel& scene, double max_sphere_edge_px) {
+void Create(Impl& s, const scene::SceneModel& scene) {
   s.scene = scene;
-  s.max_sphere_edge_px = max_sphere_edge_px;
   s.view = footprint::View::Of(s.scene);
   const auto& cam = scene.camera;
   s.width = cam.width_px;
@@ -398,43 +467,19 @@ void Create(Impl& s, const scene::SceneModel& scene, double max_sphere_edge_px) 
 
   {
     std::lock_guard lock(ContextMutex());
-    s.context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
+    s.context = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
   }
   EVTRAJ_CHECK(s.context != nullptr, "OSMesa renderer: OSMesaCreateContextExt failed");
   s.MakeCurrent();
-  double unused = 0;
-  s.floor_texture = s.CheckerTexture(scene.floor.appearance, &unused);
-  s.table_texture = s.CheckerTexture(scene.table.appearance, &unused);
-
-  // unit sphere meshes
-  for (int level = 0; level < kNumSphereLevels; ++level) {
-    s.sphere_begin[level] = static_cast<int>(s.sphere.size());
-    const int slices = kSphereSlices[level], stacks = slices / 2;
-    for (int k = 0; k < stacks; ++k) {
-      const double th0 = M_PI * k / stacks, th1 = M_PI * (k + 1) / stacks;
-      for (int j = 0; j <= slices; ++j) {
-        const double ph = 2 * M_PI * j / slices;
-        for (double th : {th0, th1}) {
-          s.sphere.push_back(static_cast<float>(std::sin(th) * std::cos(ph)));
-          s.sphere.push_back(static_cast<float>(std::sin(th) * std::sin(ph)));
-          s.sphere.push_back(static_cast<float>(std::cos(th)));
-        }
-      }
-    }
-  }
   s.SetFixedState();
-  glGenBuffers(1, &s.sphere_buffer);
-  glBindBuffer(GL_ARRAY_BUFFER, s.sphere_buffer);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.sphere.size() * sizeof(float)),
-               s.sphere.data(), GL_STATIC_DRAW);
-  glBindBuffer(GL_ARRAY_BUFFER, 0);
-  EVTRAJ_CHECK(glGetError() == GL_NO_ERROR, "OSMesa renderer: cannot create the sphere buffer");
+  s.CreatePrograms();
+  EVTRAJ_CHECK(glGetError() == GL_NO_ERROR, "OSMesa renderer: cannot set up the GL state");
 }
 
-void* ModuleCreate(const scene::SceneModel* scene, double max_sphere_edge_px, std::string* error) {
+void* ModuleCreate(const scene::SceneModel* scene, std::string* error) {
   auto impl = std::make_unique<Impl>();
   try {
-    Create(*impl, *scene, max_sphere_edge_px);
+    Create(*impl, *scene);
   } catch (const std::exception& e) {
     *error = e.what();
     if (impl->context) {

@@ -13,16 +13,15 @@
 
 namespace evtraj::emulator::osmesa_module {
 
-constexpr int kAbiVersion = 2;
+constexpr int kAbiVersion = 3;
 constexpr const char* kEntryPoint = "evtraj_osmesa_module_api";
 constexpr const char* kFileName = "libevtraj_osmesa.so";
 
 struct Api {
   int abi_version;
   // A drawing context for the scene (a GL context and its own colour buffer), or nullptr with
-  // *error set. Balls are tessellated so that silhouette edges are at most max_sphere_edge_px
-  // long (0 = always the finest mesh).
-  void* (*create)(const scene::SceneModel* scene, double max_sphere_edge_px, std::string* error);
+  // *error set.
+  void* (*create)(const scene::SceneModel* scene, std::string* error);
   void (*destroy)(void* context);
   // Draws `region` of the scene at `snapshot` and writes its luminances into the whole-frame,
   // row-major `luminance`; false with *error set on failure.

@@ -82,10 +82,7 @@ std::array<double, 16> OsmesaRenderer::ProjectionMatrix(const scene::CameraModel
 
 bool OsmesaRenderer::ModuleLoaded() { return g_api.load() != nullptr; }
 
-OsmesaRenderer::OsmesaRenderer(const scene::SceneModel& scene) : OsmesaRenderer(scene, Options{}) {}
-
-OsmesaRenderer::OsmesaRenderer(const scene::SceneModel& scene, const Options& options)
-    : scene_(scene) {
+OsmesaRenderer::OsmesaRenderer(const scene::SceneModel& scene) : scene_(scene) {
   const auto& cam = scene.camera;
   EVTRAJ_CHECK(cam.width_px > 0 && cam.height_px > 0 && cam.width_px <= 8192 &&
                    cam.height_px <= 8192 && cam.fx_px > 0 && cam.fy_px > 0,
@@ -97,12 +94,9 @@ OsmesaRenderer::OsmesaRenderer(const scene::SceneModel& scene, const Options& op
                  "OSMesa renderer: lens distortion is not modelled (camera distortion "
                  "must be all zero; use the analytic renderer)");
   }
-  EVTRAJ_CHECK(options.max_sphere_edge_px >= 0 && options.max_sphere_edge_px <= 100,
-               "OSMesa renderer: max_sphere_edge_px must be in [0, 100] px, got ",
-               options.max_sphere_edge_px);
   const osmesa_module::Api& api = LoadModule();
   std::string error;
-  context_ = api.create(&scene_, options.max_sphere_edge_px, &error);
+  context_ = api.create(&scene_, &error);
   EVTRAJ_CHECK(context_ != nullptr, error);
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -109,37 +110,53 @@ TEST(OsmesaRendererTest, ProjectionMatrixMapsPixelCentresToWindowCentres) {
   }
 }
 
-// The OSMesa renderer against the analytic oracle. Tolerance: the mean absolute difference is
-// below 0.5% of the exposure, and fewer than 1.5% of the pixels differ by more than 1% of the
-// exposure (edges: silhouettes of the tessellated ball, shadow outlines, checker borders
-// sampled on either side).
-TEST(OsmesaRendererTest, AgreesWithTheAnalyticRenderer) {
-  const auto s = TableScene();
+// The OSMesa renderer against the analytic oracle, pixel by pixel: both cast the same ray through
+// each pixel centre at the ball, its shadows and the floor and the table top, so a pixel agrees
+// to float rounding and the 16-bit colour buffer (kTolerance, 1e-4 of the exposure), except:
+//   - near the ball's rim, where the analytic renderer's float discriminant (|oc . d|^2 - |oc|^2
+//     + r^2, cancelling ~2 m^2 down to ~r^2 = 1e-3 m^2) loses ~1e-4 of the normal: up to
+//     kRimTolerance there, on no more pixels than the rim has (2 pi times the image radius);
+//   - a pixel whose centre lies within rounding (~1e-6 px) of a silhouette, shadow outline,
+//     checker border or table edge, which the two classify differently: of the ~10^3 such
+//     pixels per image, ~10^-3 are expected to tie, so kMaxTiedPixels allows for a rare one.
+TEST(OsmesaRendererTest, AgreesWithTheAnalyticRendererPixelByPixel) {
+  constexpr double kTolerance = 0.01;  // exposure 100
+  constexpr double kRimTolerance = 0.2;
+  constexpr int kMaxTiedPixels = 2;
+  auto s = TableScene();
+  // TableScene's camera puts a row of pixel centres on a checker border of the table top (a
+  // tie, which double and float arithmetic break differently); 1 mm off, no row is
+  s.camera.T_world_camera =
+      scene::LookAt(Eigen::Vector3d(0.001, -1.0, 1.35), Eigen::Vector3d(0, 0.05, 0.75));
   AnalyticRenderer analytic(s);
   OsmesaRenderer osmesa(s);
+  const auto none = RenderWith(analytic, BallAt({0, 0, -5}));
+  // on the table, above it (shadow on the top), over its edge (shadow cut by the edge), in
+  // front of it, and behind its far edge (hidden in part); TableScene's camera sees no floor
   for (const Eigen::Vector3d& c :
-       {Eigen::Vector3d(0.1, 0.05, 0.85), Eigen::Vector3d(-0.3, 0.2, 0.95),
-        Eigen::Vector3d(0.25, -0.1, 0.78), Eigen::Vector3d(0.7, 0.1, 0.3)}) {
+       {Eigen::Vector3d(0.1, 0.05, 0.78), Eigen::Vector3d(-0.3, 0.2, 0.95),
+        Eigen::Vector3d(0.25, -0.1, 0.85), Eigen::Vector3d(0.58, 0.0, 0.9),
+        Eigen::Vector3d(-0.2, -0.45, 0.6), Eigen::Vector3d(0.1, 0.43, 0.76)}) {
     const auto a = RenderWith(analytic, BallAt(c));
     const auto o = RenderWith(osmesa, BallAt(c));
-    double sum = 0;
-    int differing = 0;
+    int rim = 0, tied = 0, changed = 0;
+    double worst = 0;
     for (size_t i = 0; i < a.size(); ++i) {
       const double d = std::abs(a[i] - o[i]);
-      sum += d;
-      if (d > 1.0) ++differing;
+      rim += d > kTolerance && d <= kRimTolerance;
+      tied += d > kRimTolerance;
+      if (d <= kRimTolerance) worst = std::max(worst, d);
+      changed += a[i] != none[i];
     }
-    const double mean = sum / a.size();
-    const double fraction = static_cast<double>(differing) / a.size();
+    const double rim_px = 2 * M_PI * scene::ApparentRadiusPx(s.camera, c, s.balls[0].radius_m);
     std::printf(
-        "osmesa vs analytic, ball at (%.2f, %.2f, %.2f): mean |diff| %.4f, %.3f%% of pixels differ "
-        "> 1\n",
-        c.x(), c.y(), c.z(), mean, 100 * fraction);
-    EXPECT_LT(mean, 0.5) << "ball at " << c.transpose();
-    EXPECT_LT(fraction, 0.015) << "ball at " << c.transpose();
-    // and the ball is really drawn by both
-    const auto proj = scene::Project(s.camera, c);
-    EXPECT_NEAR(At(o, s.camera, proj.u_px, proj.v_px), At(a, s.camera, proj.u_px, proj.v_px), 1.0);
+        "osmesa vs analytic, ball at (%.2f, %.2f, %.2f): %d pixels differ by more than %.2f, %d "
+        "of them (rim of %.0f px) by at most %.2f (worst %.4f); the ball changes %d pixels\n",
+        c.x(), c.y(), c.z(), rim + tied, kTolerance, rim, rim_px, kRimTolerance, worst, changed);
+    EXPECT_LE(tied, kMaxTiedPixels) << "ball at " << c.transpose();
+    EXPECT_LE(rim, rim_px) << "ball at " << c.transpose();
+    // the comparison is not vacuous: the ball and its shadow cover many pixels
+    EXPECT_GT(changed, 50) << "ball at " << c.transpose();
   }
 }
 

@@ -1,6 +1,8 @@
-// The OSMesa off-screen renderer (legacy fixed-function GL, no display, no GPU): the
+// The OSMesa off-screen renderer (GL 2.1 with GLSL 1.20 in llvmpipe, no display, no GPU): the
 // realistic-path renderer of `evtraj emulate`. Same world and rules as the analytic renderer
-// (renderer.h); shadows are planar projections of the balls, masked with the stencil buffer.
+// (renderer.h): the balls are exact spheres cast per pixel in a fragment shader (a quad over
+// their image bound, at their exact depth), and the floor and the table top test per pixel
+// whether their point's ray towards the light meets a ball; the table's sides are fixed-function.
 // Lens distortion is not modelled (the constructor refuses a distorted camera).
 //
 // The GL code lives in a separately linked module, libevtraj_osmesa.so, loaded (dlopen) by the
@@ -21,15 +23,8 @@ namespace evtraj::emulator {
 // thread); constructing several concurrently is safe (the module is loaded once, under a lock).
 class OsmesaRenderer : public Renderer {
  public:
-  // Ball meshes are chosen per frame so that silhouette edges are at most this long in the
-  // image, px (0 = always the finest, 64 x 32 mesh). Default 0.
-  struct Options {
-    double max_sphere_edge_px = 0;
-  };
-
   // Loads the module and creates the GL context (throws evtraj::Error if either fails).
   explicit OsmesaRenderer(const scene::SceneModel& scene);
-  OsmesaRenderer(const scene::SceneModel& scene, const Options& options);
   ~OsmesaRenderer() override;
 
   int width() const override { return scene_.camera.width_px; }
