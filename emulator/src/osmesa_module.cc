@@ -413,14 +413,15 @@ void Impl::Draw(const scene::SceneSnapshot& snapshot, const PixelRect& region) {
     ball_uniforms[4 * b + 3] = static_cast<float>(scene.balls[b].radius_m);
   }
   const auto n = static_cast<GLsizei>(scene.balls.size());
-  glUseProgram(floor_program);
-  if (n > 0) glUniform4fv(floor_balls, n, ball_uniforms.data());
-  DrawFloor();
+  // the table first: the depth test then rejects the floor it hides before shading it
   glUseProgram(top_program);
   if (n > 0) glUniform4fv(top_balls, n, ball_uniforms.data());
   DrawTableTop();
   glUseProgram(0);
   DrawTableSides();
+  glUseProgram(floor_program);
+  if (n > 0) glUniform4fv(floor_balls, n, ball_uniforms.data());
+  DrawFloor();
 
   // the balls whose image meets the region
   glUseProgram(ball_program);
