@@ -77,7 +77,7 @@ evtraj_test(sim/release LIBS evtraj::sim)
 
 # emulator
 evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)
-evtraj_test(emulator/renderer LIBS evtraj::render)
+evtraj_test(emulator/renderer LIBS evtraj::render evtraj::sim)
 evtraj_test(emulator/emulation LIBS evtraj::emulator evtraj::sim)
 evtraj_test(emulator/tracker_on_emulated LIBS evtraj::emulator evtraj::sim)
 

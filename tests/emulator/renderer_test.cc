@@ -10,6 +10,7 @@
 #include "evtraj/core/util/error.h"
 #include "evtraj/emulator/analytic_renderer.h"
 #include "evtraj/emulator/osmesa_renderer.h"
+#include "evtraj/sim/simulator.h"
 #include "test_scene.h"
 
 namespace evtraj::emulator {
@@ -112,17 +113,44 @@ TEST(OsmesaRendererTest, ProjectionMatrixMapsPixelCentresToWindowCentres) {
 
 // The OSMesa renderer against the analytic oracle, pixel by pixel: both cast the same ray through
 // each pixel centre at the ball, its shadows and the floor and the table top, so a pixel agrees
-// to float rounding and the 16-bit colour buffer (kTolerance, 1e-4 of the exposure), except:
+// to float rounding and the 16-bit colour buffer (1e-4 of the exposure), except:
 //   - near the ball's rim, where the analytic renderer's float discriminant (|oc . d|^2 - |oc|^2
-//     + r^2, cancelling ~2 m^2 down to ~r^2 = 1e-3 m^2) loses ~1e-4 of the normal: up to
-//     kRimTolerance there, on no more pixels than the rim has (2 pi times the image radius);
+//     + r^2, cancelling ~2 m^2 down to ~r^2 = 1e-3 m^2) loses ~1e-4 of the normal: up to 2e-3
+//     of the exposure there, on no more pixels than the rim has (2 pi times the image radius);
 //   - a pixel whose centre lies within rounding (~1e-6 px) of a silhouette, shadow outline,
 //     checker border or table edge, which the two classify differently: of the ~10^3 such
 //     pixels per image, ~10^-3 are expected to tie, so kMaxTiedPixels allows for a rare one.
+constexpr int kMaxTiedPixels = 2;
+
+struct Agreement {
+  int rim = 0;      // pixels off by more than 1e-4 and at most 2e-3 of the exposure
+  int tied = 0;     // pixels off by more
+  int changed = 0;  // pixels the ball changes in the analytic image
+  double rim_px = 0;
+};
+
+// Pixels in `skip` are not compared.
+Agreement Compare(AnalyticRenderer& analytic, OsmesaRenderer& osmesa,
+                  const scene::SceneSnapshot& snap, const std::vector<float>& none,
+                  const std::vector<bool>& skip = {}) {
+  const auto& s = analytic.scene();
+  const double tolerance = 1e-4 * s.lighting.exposure, rim_tolerance = 2e-3 * s.lighting.exposure;
+  const auto a = RenderWith(analytic, snap);
+  const auto o = RenderWith(osmesa, snap);
+  Agreement out;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (!skip.empty() && skip[i]) continue;
+    const double d = std::abs(a[i] - o[i]);
+    out.rim += d > tolerance && d <= rim_tolerance;
+    out.tied += d > rim_tolerance;
+    out.changed += a[i] != none[i];
+  }
+  out.rim_px =
+      2 * M_PI * scene::ApparentRadiusPx(s.camera, snap.balls[0].position_m, s.balls[0].radius_m);
+  return out;
+}
+
 TEST(OsmesaRendererTest, AgreesWithTheAnalyticRendererPixelByPixel) {
-  constexpr double kTolerance = 0.01;  // exposure 100
-  constexpr double kRimTolerance = 0.2;
-  constexpr int kMaxTiedPixels = 2;
   auto s = TableScene();
   // TableScene's camera puts a row of pixel centres on a checker border of the table top (a
   // tie, which double and float arithmetic break differently); 1 mm off, no row is
@@ -137,27 +165,47 @@ TEST(OsmesaRendererTest, AgreesWithTheAnalyticRendererPixelByPixel) {
        {Eigen::Vector3d(0.1, 0.05, 0.78), Eigen::Vector3d(-0.3, 0.2, 0.95),
         Eigen::Vector3d(0.25, -0.1, 0.85), Eigen::Vector3d(0.58, 0.0, 0.9),
         Eigen::Vector3d(-0.2, -0.45, 0.6), Eigen::Vector3d(0.1, 0.43, 0.76)}) {
-    const auto a = RenderWith(analytic, BallAt(c));
-    const auto o = RenderWith(osmesa, BallAt(c));
-    int rim = 0, tied = 0, changed = 0;
-    double worst = 0;
-    for (size_t i = 0; i < a.size(); ++i) {
-      const double d = std::abs(a[i] - o[i]);
-      rim += d > kTolerance && d <= kRimTolerance;
-      tied += d > kRimTolerance;
-      if (d <= kRimTolerance) worst = std::max(worst, d);
-      changed += a[i] != none[i];
-    }
-    const double rim_px = 2 * M_PI * scene::ApparentRadiusPx(s.camera, c, s.balls[0].radius_m);
+    const Agreement g = Compare(analytic, osmesa, BallAt(c), none);
     std::printf(
-        "osmesa vs analytic, ball at (%.2f, %.2f, %.2f): %d pixels differ by more than %.2f, %d "
-        "of them (rim of %.0f px) by at most %.2f (worst %.4f); the ball changes %d pixels\n",
-        c.x(), c.y(), c.z(), rim + tied, kTolerance, rim, rim_px, kRimTolerance, worst, changed);
-    EXPECT_LE(tied, kMaxTiedPixels) << "ball at " << c.transpose();
-    EXPECT_LE(rim, rim_px) << "ball at " << c.transpose();
+        "osmesa vs analytic, ball at (%.2f, %.2f, %.2f): %d rim pixels (of %.0f) and %d others "
+        "differ; the ball changes %d pixels\n",
+        c.x(), c.y(), c.z(), g.rim, g.rim_px, g.tied, g.changed);
+    EXPECT_LE(g.tied, kMaxTiedPixels) << "ball at " << c.transpose();
+    EXPECT_LE(g.rim, g.rim_px) << "ball at " << c.transpose();
     // the comparison is not vacuous: the ball and its shadow cover many pixels
-    EXPECT_GT(changed, 50) << "ball at " << c.transpose();
+    EXPECT_GT(g.changed, 50) << "ball at " << c.transpose();
   }
+}
+
+// The same on the default scene along throw 0 every 10 ms (the ball over the table, its shadows
+// on the table top and, around the first bounce, on the floor).
+TEST(OsmesaRendererTest, AgreesWithTheAnalyticRendererAlongADefaultThrow) {
+  const auto s = scene::LoadScene(EVTRAJ_SOURCE_DIR "/scenes/icub_table.json");
+  const auto truth = sim::SimulateTrajectory(s, 1, 0).result.truth;
+  AnalyticRenderer analytic(s);
+  OsmesaRenderer osmesa(s);
+  scene::SceneSnapshot away = scene::SnapshotAt(truth, 0);
+  away.balls[0].position_m = {0, 0, -5};
+  const auto none = RenderWith(analytic, away);
+  // the floor beyond GL's far plane (1 km; the floor quad is 800 m wide), which the analytic
+  // renderer sees to infinity: here the row at the horizon, where nothing moves
+  const auto none_gl = RenderWith(osmesa, away);
+  std::vector<bool> far(none.size());
+  for (size_t i = 0; i < none.size(); ++i) far[i] = none_gl[i] == 0 && none[i] != 0;
+  ASSERT_LE(std::count(far.begin(), far.end(), true), s.camera.width_px);
+  int frames = 0, rim = 0, tied = 0;
+  long changed = 0;
+  for (int64_t t = 0; t <= truth.rows.back().t_us; t += 10'000, ++frames) {
+    const Agreement g = Compare(analytic, osmesa, scene::SnapshotAt(truth, t), none, far);
+    EXPECT_LE(g.tied, kMaxTiedPixels) << "t=" << t << " us";
+    EXPECT_LE(g.rim, g.rim_px) << "t=" << t << " us";
+    rim += g.rim;
+    tied += g.tied;
+    changed += g.changed;
+  }
+  std::printf("default throw 0, %d frames: %d rim pixels and %d others differ, of %ld changed\n",
+              frames, rim, tied, changed);
+  EXPECT_GT(changed, 50L * frames);
 }
 
 // Region rendering: a ball flying over the table and off it, drawn frame by frame with
