@@ -1,8 +1,7 @@
 // Where a ball and its shadows can appear in the image: exact bounds of the sphere's image and of
-// its shadow ellipses, shared by BallFootprint (renderer.cc) and the OSMesa module, which skips
-// the shadow passes whose shadow cannot touch the redrawn region. Every bound holds for the
-// analytic renderer (exact sphere, ray-cast shadows) and for the OSMesa one (an inscribed mesh
-// and its planar projection, so inside the sphere's bounds), with a margin for rasterisation.
+// its shadow ellipses, shared by BallFootprint (renderer.cc) and the OSMesa module, which draws
+// each ball's impostor quad over its sphere bound. Both renderers cast the same rays at the exact
+// sphere and shadows, so every bound holds for both, with a margin for float rounding.
 #pragma once
 
 #include <Eigen/Core>
