@@ -86,5 +86,13 @@ target_link_libraries(evtraj_emulator
   PRIVATE evtraj::image_io OpenCV::imgproc OpenCV::core
           nlohmann_json::nlohmann_json Threads::Threads evtraj_warnings)
 
-# code hash (stage cache keys): the whole emulator (pixel model, renderers, pipeline)
-evtraj_code_hash(emulator ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# code hashes (stage cache keys): the emulator (pixel model, analytic renderer, pipeline), and the
+# OSMesa renderer apart, so that a change to it does not discard the studies that never render
+# with it (stage_util.cc: TrackCode)
+file(GLOB_RECURSE emulator_hashed CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/*.h
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/*.h ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+set(emulator_osmesa_hashed ${emulator_hashed})
+list(FILTER emulator_hashed EXCLUDE REGEX "/osmesa_[^/]*$")
+list(FILTER emulator_osmesa_hashed INCLUDE REGEX "/osmesa_[^/]*$")
+evtraj_code_hash(emulator ${emulator_hashed})
+evtraj_code_hash(emulator_osmesa ${emulator_osmesa_hashed})

@@ -140,6 +140,15 @@ TEST(StageKey, KeysHoldTheCodeOfTheModulesTheStageRuns) {
   EXPECT_EQ(simulate.key["code"]["sim"], CodeHash("sim"));
   EXPECT_FALSE(simulate.key["code"].contains("emulator"));
   EXPECT_EQ(track.key["code"]["emulator"], CodeHash("emulator"));
+  // the OSMesa renderer's code is in the key of a study that renders with it, and only there
+  json osmesa = BaseConfig(), analytic = BaseConfig();
+  osmesa["emulation"]["renderer"] = "osmesa";
+  analytic["emulation"]["renderer"] = "analytic";
+  const StageKey with = TrackKey(Parse(osmesa), simulate);
+  const StageKey without = TrackKey(Parse(analytic), simulate);
+  EXPECT_EQ(with.key["code"]["emulator_osmesa"], CodeHash("emulator_osmesa"));
+  EXPECT_FALSE(without.key["code"].contains("emulator_osmesa"));
+  EXPECT_NE(CodeHash("emulator_osmesa"), CodeHash("emulator"));
   EXPECT_EQ(track.key["code"]["core_track"], CodeHash("core_track"));
   EXPECT_EQ(train.key["code"]["core_learn"], CodeHash("core_learn"));
   EXPECT_EQ(train.key["code"]["stage_learn"], CodeHash("stage_learn"));

@@ -40,7 +40,7 @@ StageKey SimulateKey(const BenchConfig& c) {
 }
 
 StageKey TrackKey(const BenchConfig& c, const StageKey& simulate) {
-  return KeyOf("track", {{"simulate", simulate.hash}}, TrackOptionsJson(c), kTrackCode);
+  return KeyOf("track", {{"simulate", simulate.hash}}, TrackOptionsJson(c), TrackCode(c));
 }
 
 namespace {

@@ -12,10 +12,16 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 const CodeModules kSimulateCode = {"core_util", "scene", "sim", "stage_data"};
-const CodeModules kTrackCode = {"core_util", "core_events", "core_track",
-                                "scene",     "emulator",    "stage_data"};
 const CodeModules kLearnCode = {"core_util",  "core_events",   "core_track",
                                 "core_learn", "stage_windows", "stage_learn"};
+
+CodeModules TrackCode(const BenchConfig& config) {
+  CodeModules code = {"core_util", "core_events", "core_track", "scene", "emulator", "stage_data"};
+  if (config.emulation.enabled &&
+      config.emulation.options.renderer == emulator::RendererKind::kOsmesa)
+    code.push_back("emulator_osmesa");
+  return code;
+}
 
 StageKey KeyOf(const std::string& stage, json inputs, json options, const CodeModules& code) {
   return MakeStageKey(

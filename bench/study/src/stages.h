@@ -50,7 +50,8 @@ struct StageOutput {
 // The modules whose code a stage runs (names of code_hash.h).
 using CodeModules = std::vector<std::string_view>;
 extern const CodeModules kSimulateCode;
-extern const CodeModules kTrackCode;
+// The track stage's modules: the OSMesa renderer's only when the study renders with it.
+CodeModules TrackCode(const BenchConfig& config);
 extern const CodeModules kLearnCode;
 
 // The key of `stage`: {"inputs": hashes of what it reads, "options": its complete options,
