@@ -111,18 +111,23 @@ constexpr const char* kPassThroughGlsl = R"(#version 120
 void main() { gl_Position = gl_Vertex; }
 )";
 
+// Fails with the info log when `id`'s `status` (compile or link) is not GL_TRUE.
+template <typename GetIv, typename GetLog>
+void CheckStatus(GLuint id, GLenum status, GetIv get_iv, GetLog get_log, const char* what) {
+  GLint ok = 0;
+  get_iv(id, status, &ok);
+  if (ok) return;
+  char log[2048] = {};
+  get_log(id, sizeof log, nullptr, log);
+  Fail("OSMesa renderer: GLSL ", what, " failed (GL ",
+       reinterpret_cast<const char*>(glGetString(GL_VERSION)), "): ", log);
+}
+
 GLuint CompileShader(GLenum type, const std::vector<const char*>& sources) {
   const GLuint id = glCreateShader(type);
   glShaderSource(id, static_cast<GLsizei>(sources.size()), sources.data(), nullptr);
   glCompileShader(id);
-  GLint ok = 0;
-  glGetShaderiv(id, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    glGetShaderInfoLog(id, sizeof log, nullptr, log);
-    Fail("OSMesa renderer: GLSL compilation failed (GL ",
-         reinterpret_cast<const char*>(glGetString(GL_VERSION)), "): ", log);
-  }
+  CheckStatus(id, GL_COMPILE_STATUS, glGetShaderiv, glGetShaderInfoLog, "compilation");
   return id;
 }
 
@@ -131,13 +136,7 @@ GLuint LinkProgram(const char* vertex, const std::vector<const char*>& fragment)
   glAttachShader(id, CompileShader(GL_VERTEX_SHADER, {vertex}));
   glAttachShader(id, CompileShader(GL_FRAGMENT_SHADER, fragment));
   glLinkProgram(id);
-  GLint ok = 0;
-  glGetProgramiv(id, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[2048] = {};
-    glGetProgramInfoLog(id, sizeof log, nullptr, log);
-    Fail("OSMesa renderer: GLSL link failed: ", log);
-  }
+  CheckStatus(id, GL_LINK_STATUS, glGetProgramiv, glGetProgramInfoLog, "link");
   return id;
 }
 
