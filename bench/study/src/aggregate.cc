@@ -1,5 +1,7 @@
 #include "aggregate.h"
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "evtraj/core/util/error.h"
@@ -23,6 +25,23 @@ ClusterSums Restrict(const ClusterSums& s, const std::vector<int32_t>& ids) {
     out.points.push_back(s.points[i]);
   }
   return out;
+}
+
+// On the same throws (same order): on how many A's RMSE is lower, and the median of A / B.
+json PerThrowDirection(const ClusterSums& a, const ClusterSums& b) {
+  int better = 0;
+  std::vector<double> ratios;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double ea = std::sqrt(a.squared[i] / a.points[i]);
+    const double eb = std::sqrt(b.squared[i] / b.points[i]);
+    if (ea < eb) ++better;
+    if (eb > 0) ratios.push_back(ea / eb);
+  }
+  std::sort(ratios.begin(), ratios.end());
+  const size_t n = ratios.size();
+  const double median =
+      n == 0 ? NAN : (n % 2 ? ratios[n / 2] : 0.5 * (ratios[n / 2 - 1] + ratios[n / 2]));
+  return {{"a_better", better}, {"throws", a.size()}, {"median_ratio", median}};
 }
 
 }  // namespace
@@ -108,9 +127,12 @@ json Compare(const std::string& name, const std::string& a_name, const json& a_s
     out["note"] = "fewer than 2 common test throws";
     return out;
   }
-  const PairedComparison cmp =
-      ComparePaired(Restrict(a, common), Restrict(b, common), StudyBootstrap(c));
+  const ClusterSums ra = Restrict(a, common), rb = Restrict(b, common);
+  const PairedComparison cmp = ComparePaired(ra, rb, StudyBootstrap(c));
   out["comparison"] = ComparisonToJson(cmp, c.statistics.alpha, false);
+  // the per-throw view beside the pooled one: a few throws with large errors can decide the
+  // pooled RMSE against what most throws show (the Wilcoxon test's side)
+  out["per_throw"] = PerThrowDirection(ra, rb);
   out["verdict"] = VerdictName(JudgeBetter(cmp, c.statistics.alpha));
   return out;
 }

@@ -592,17 +592,26 @@ void ComparisonsMarkdown(const BenchConfig& config, const StudyResults& results,
           "Wilcoxon signed-rank p. Verdict: \"holds\" when A is better with the interval "
           "excluding 0 and p < "
        << Fmt(config.statistics.alpha, 2)
-       << ", \"reversed\" when B is, else \"not resolved at this scale\".\n\n"
-       << "| comparison | throws | A | B | A − B (px) [interval] | Wilcoxon p | verdict |\n"
-       << "|---|---|---|---|---|---|---|\n";
+       << ", \"reversed\" when B is, else \"not resolved at this scale\". Per throw: on how "
+          "many throws A's RMSE is lower, and the median over throws of A's RMSE / B's (a few "
+          "throws with large errors can decide the pooled difference against what most throws "
+          "show; the Wilcoxon test sees the throws).\n\n"
+       << "| comparison | throws | A | B | A − B (px) [interval] | Wilcoxon p | A better on | "
+          "median A / B | verdict |\n"
+       << "|---|---|---|---|---|---|---|---|---|\n";
     for (const ComparisonResult& cmp : results.comparisons) {
       md << "| " << cmp.name << " | " << cmp.throws << " | " << cmp.a << " | " << cmp.b << " | ";
       if (cmp.tested) {
         const IntervalResult& d = cmp.difference;
         md << Fmt(d.value) << " [" << Fmt(d.ci_low) << ", " << Fmt(d.ci_high) << "] | "
            << Fmt(cmp.wilcoxon_p, 4) << " | ";
+        if (cmp.a_better_throws >= 0)
+          md << cmp.a_better_throws << " / " << cmp.throws << " | " << Fmt(cmp.median_ratio, 3)
+             << " | ";
+        else
+          md << "n/a | n/a | ";
       } else {
-        md << "n/a | n/a | ";
+        md << "n/a | n/a | n/a | n/a | ";
       }
       md << "**" << cmp.verdict << "** |\n";
     }

@@ -227,6 +227,10 @@ void Read(const Reader& r, ComparisonResult* o) {
     if (c.Has("difference")) Read(c.Child("difference"), &o->difference);
     if (c.Has("wilcoxon")) c.Child("wilcoxon").Num("p", &o->wilcoxon_p);
   }
+  if (r.Has("per_throw")) {
+    r.Child("per_throw").Integer("a_better", &o->a_better_throws);
+    r.Child("per_throw").Num("median_ratio", &o->median_ratio);
+  }
 }
 
 }  // namespace

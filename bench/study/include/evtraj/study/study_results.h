@@ -163,6 +163,9 @@ struct ComparisonResult {
   std::string note;
   IntervalResult difference;  // pooled RMSE of a - b
   double wilcoxon_p = NAN;
+  // per throw: on how many A's RMSE is lower (-1: not in the results), the median of A / B
+  int a_better_throws = -1;
+  double median_ratio = NAN;
 };
 
 struct TrackSummaryResult {

@@ -1,0 +1,50 @@
+// The study's paired comparison of two predictors (aggregate.h): the pooled RMSE difference and,
+// beside it, the per-throw side, which a few throws with large errors cannot decide.
+#include "aggregate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "evtraj/study/config.h"
+
+namespace evtraj::study {
+namespace {
+
+using json = nlohmann::json;
+
+// A score whose throw i has RMSE errors[i] over 10 points.
+json ScoreOf(const std::vector<double>& errors) {
+  json ids = json::array(), squared = json::array(), points = json::array();
+  for (size_t i = 0; i < errors.size(); ++i) {
+    ids.push_back(static_cast<int>(i));
+    squared.push_back(errors[i] * errors[i] * 10);
+    points.push_back(10.0);
+  }
+  const json sums = {{"ids", ids}, {"squared", squared}, {"points", points}};
+  return {{"per_throw", {{"spatial", sums}, {"temporal", sums}}}};
+}
+
+TEST(Compare, CountsThrowsOnEachSideWhereOneThrowDecidesThePooledRmse) {
+  // A is 20 % better on 19 of 20 throws and far worse on one: the pooled RMSE favours B
+  std::vector<double> a(20, 4.0), b(20, 5.0);
+  a[7] = 30.0;
+  const BenchConfig config;
+  const json c = Compare("test", "a", ScoreOf(a), "b", ScoreOf(b), config);
+  EXPECT_EQ(c["throws"], 20);
+  EXPECT_GT(c["comparison"]["difference"]["value"].get<double>(), 0);  // pooled: A worse
+  EXPECT_EQ(c["per_throw"]["a_better"], 19);
+  EXPECT_EQ(c["per_throw"]["throws"], 20);
+  EXPECT_NEAR(c["per_throw"]["median_ratio"].get<double>(), 0.8, 1e-12);
+  EXPECT_NE(c["verdict"], "holds");
+}
+
+TEST(Compare, TheMedianRatioOfAnEvenCountIsTheMeanOfTheMiddleTwo) {
+  const json c =
+      Compare("test", "a", ScoreOf({1, 2, 3, 4}), "b", ScoreOf({2, 2, 2, 2}), BenchConfig{});
+  EXPECT_EQ(c["per_throw"]["a_better"], 1);
+  EXPECT_NEAR(c["per_throw"]["median_ratio"].get<double>(), (1.0 + 1.5) / 2, 1e-12);
+}
+
+}  // namespace
+}  // namespace evtraj::study
