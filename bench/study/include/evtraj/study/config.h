@@ -159,10 +159,9 @@ struct RecordedConfig {
   // network pretrained without pauses, normalised by the synthetic dT spread (~1 ms), breaks on
   // them. One synthetic pretraining per training seed on tracks with pauses inserted (Poisson
   // `pauses_per_throw` per throw, log-uniform in [pause_min_ms, pause_max_ms], the ball still),
-  // each fine-tuned on the fold at `pause_learning_rate`; the row is their mean prediction, beside
-  // the same-size ensemble trained on recorded only. 0 pauses (the default) = no such rows: they
-  // cost a pretraining per seed and a fine-tune per seed and fold, and their gain is measured on
-  // 3 of 5 default folds only so far.
+  // each fine-tuned on the fold at `pause_learning_rate`; rows: each model alone, and their mean
+  // prediction beside the same-size ensemble trained on recorded only. 0 pauses (the default) =
+  // no such rows: they cost a pretraining per seed and a fine-tune per seed and fold.
   double finetune_pauses_per_throw = 0;
   double finetune_pause_min_ms = 10;
   double finetune_pause_max_ms = 500;
