@@ -44,12 +44,6 @@ std::string SeedPart(const BenchConfig& config, size_t j) {
   return j == 0 ? "" : "/seed" + std::to_string(config.training.AllSeeds()[j]);
 }
 
-double MeanOf(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0 : s / static_cast<double>(v.size());
-}
-
 void AppendClaims(const json& gap, const std::vector<std::pair<const char*, const char*>>& claims,
                   const BenchConfig& config, json* comparisons) {
   for (const auto& [a, b] : claims) {
@@ -98,7 +92,7 @@ json SimToReal(const StageContext& context, const std::vector<StageOutput>& synt
       }
     }
     for (const auto& [name, values] : fold_rmse) {
-      brief[name] = MeanOf(values);
+      brief[name] = SummarizeSeeds(values).mean;
       if (seeds.size() > 1) brief["per_seed"][name] = values;
     }
     if (seeds.size() > 1) brief["finetune_learning_rates"] = rates;
@@ -150,7 +144,7 @@ void AddPauseRows(const StageContext& context, const StageOutput& tracked,
       members.push_back(score["spatial_rmse_px"].get<double>());
       by_row[single].push_back(std::move(score));
     }
-    brief[single] = MeanOf(members);
+    brief[single] = SummarizeSeeds(members).mean;
     if (seeds.size() > 1) brief["per_seed"][single] = members;
   }
   for (auto& [row, scores] : by_row) (*gap)[row] = CombineScores(scores, c);
