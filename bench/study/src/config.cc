@@ -151,6 +151,7 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.Number("input_window_ms", Interval{0, 100000, true}, &c.sampling.input_window_ms);
     f.Number("output_window_ms", Interval{0, 100000, true}, &c.sampling.output_window_ms);
     f.String("spatial_mode", {"crossing", "first-past"}, &c.sampling.spatial_mode);
+    f.Number("max_gap_ms", Interval{0, 100000}, &c.sampling.max_gap_ms);
     f.Finish();
   }
   {
@@ -294,7 +295,8 @@ json BenchConfig::ToJson() const {
         {"fixed_f_ms", sampling.fixed_f_ms},
         {"input_window_ms", sampling.input_window_ms},
         {"output_window_ms", sampling.output_window_ms},
-        {"spatial_mode", sampling.spatial_mode}}},
+        {"spatial_mode", sampling.spatial_mode},
+        {"max_gap_ms", sampling.max_gap_ms}}},
       {"training",
        {{"epochs", training.epochs},
         {"batch", training.batch},

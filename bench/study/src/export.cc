@@ -2,6 +2,7 @@
 // for predictors outside evtraj, with the reference scores the study computed on them.
 
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
@@ -35,15 +36,33 @@ struct SetToWrite {
   std::map<int32_t, Track> samples;
 };
 
-// Each window's sample index in its trajectory (window k of a trajectory ends at sample w_in + k,
-// MakeWindows), checked against the samples' times when they are known.
-std::vector<int64_t> SampleIndices(const SetToWrite& s) {
+// Each window's sample index in its (joined) trajectory: MakeWindows makes, stretch by stretch,
+// one window per sample with w_in samples before it and w_out after it in the same stretch.
+// `stretches_of(id)` gives the trajectory's stretches; the index is checked against the samples'
+// times when they are known.
+std::vector<int64_t> SampleIndices(
+    const SetToWrite& s, const std::function<const std::vector<Track>&(int32_t)>& stretches_of) {
   const WindowSet& w = *s.windows;
+  std::map<int32_t, std::vector<int64_t>> ends;
+  for (int32_t id : w.trajectory) {
+    if (ends.count(id)) continue;
+    std::vector<int64_t>& e = ends[id];
+    int64_t offset = 0;
+    for (const Track& stretch : stretches_of(id)) {
+      const auto n = static_cast<int64_t>(stretch.size());
+      for (int64_t i = w.w_in; i + w.w_out < n; ++i) e.push_back(offset + i);
+      offset += n;
+    }
+  }
   std::vector<int64_t> index(w.size());
-  std::map<int32_t, int64_t> seen;
+  std::map<int32_t, size_t> seen;
   for (size_t i = 0; i < w.size(); ++i) {
-    const int64_t k = seen[w.trajectory[i]]++;
-    index[i] = w.w_in + k;
+    const size_t k = seen[w.trajectory[i]]++;
+    const std::vector<int64_t>& e = ends[w.trajectory[i]];
+    EVTRAJ_CHECK(k < e.size(), "export: trajectory ", w.trajectory[i], " of set ", s.name, " has ",
+                 k + 1, "+ windows, its stretches give ", e.size(),
+                 " (internal inconsistency between samples and windows)");
+    index[i] = e[k];
     auto it = s.samples.find(w.trajectory[i]);
     if (it != s.samples.end()) {
       EVTRAJ_CHECK(index[i] < static_cast<int64_t>(it->second.size()) &&
@@ -200,6 +219,13 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
     const Track& t = w.sampled.at(static_cast<size_t>(id / 2));
     sets[2].samples[id] = id % 2 == 1 ? FlipX(t, dataset.width_px) : t;
   }
+  // a flip has its throw's stretches, mirrored: the same sizes
+  const auto synthetic_stretches = [&](int32_t id) -> const std::vector<Track>& {
+    return w.sampled_stretches.at(static_cast<size_t>(id / 2));
+  };
+  const auto recorded_stretches = [&](int32_t id) -> const std::vector<Track>& {
+    return w.recorded_stretches.at(static_cast<size_t>(id / 2));
+  };
   json folds = json::array();
   if (!recorded.empty()) {
     sets.push_back({"recorded", &w.recorded_all, {}});
@@ -234,7 +260,9 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
     for (size_t i = 0; i < ws.size(); ++i) ids[i] = next_id + static_cast<int64_t>(i);
     const std::vector<int32_t> throws = ThrowOfWindows(ws);
     const std::vector<WindowType> types = ClassifyWindows(ws);
-    const std::vector<int64_t> sample_index = SampleIndices(s);
+    const bool is_recorded = s.name.rfind("recorded", 0) == 0;
+    const std::vector<int64_t> sample_index =
+        is_recorded ? SampleIndices(s, recorded_stretches) : SampleIndices(s, synthetic_stretches);
     const std::string file = s.name + "." + options.format;
     if (options.format == "npz") {
       const int64_t n = static_cast<int64_t>(ws.size());

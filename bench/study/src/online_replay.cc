@@ -231,13 +231,14 @@ json ScoreOnline(const fs::path& dir, const std::string& set_name, const std::st
   const auto samples =
       ParseSamples(ReadExportFile(dir, dataset, samples_file), (dir / samples_file).string());
 
-  // window of (trajectory, sample index): window k of a trajectory ends at its sample w_in + k
+  // window of (trajectory, sample index), the index as exported: consecutive windows of a
+  // trajectory end at consecutive samples, except across a tracking loss (no window spans one)
   std::map<std::pair<int32_t, int64_t>, size_t> window_at;
-  std::map<int32_t, int64_t> count;
   for (size_t i = 0; i < w.size(); ++i) {
-    const int64_t sample = w.w_in + count[w.trajectory[i]]++;
+    const int64_t sample = set.sample_index[i];
     const auto it = samples.find(w.trajectory[i]);
-    EVTRAJ_CHECK(it != samples.end() && sample < static_cast<int64_t>(it->second.size()) &&
+    EVTRAJ_CHECK(it != samples.end() && sample >= w.w_in &&
+                     sample < static_cast<int64_t>(it->second.size()) &&
                      it->second[static_cast<size_t>(sample)].t_us == w.t_now_us[i],
                  dir.string(), ": window id ", set.ids[i], " does not end at sample ", sample,
                  " of trajectory ", w.trajectory[i], " in ", samples_file);

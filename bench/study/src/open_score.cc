@@ -80,6 +80,7 @@ void ParseSetCsv(const std::string& text, const std::string& source, ExportedSet
                  columns);
     s->ids.push_back(ParseField<int64_t>(f[0], source, l + 1, "window_id"));
     w.trajectory.push_back(ParseField<int32_t>(f[1], source, l + 1, "trajectory"));
+    s->sample_index.push_back(ParseField<int64_t>(f[4], source, l + 1, "sample_index"));
     w.t_now_us.push_back(ParseField<int64_t>(f[5], source, l + 1, "t_now_us"));
     for (int k = 0; k < 3 * w.w_in; ++k)
       w.inputs.push_back(ParseField<double>(f[6 + k], source, l + 1, "input"));
@@ -327,11 +328,12 @@ ExportedSet LoadExportedSet(const fs::path& dir, const std::string& name) {
     for (int64_t t : NpzMember(m, "trajectory", source).ToInt64s(source + ": trajectory"))
       s.windows.trajectory.push_back(static_cast<int32_t>(t));
     s.windows.t_now_us = NpzMember(m, "t_now_us", source).ToInt64s(source + ": t_now_us");
+    s.sample_index = NpzMember(m, "sample_index", source).ToInt64s(source + ": sample_index");
   } else {
     ParseSetCsv(bytes, source, &s);
   }
   const size_t n = e["windows"].get<size_t>();
-  EVTRAJ_CHECK(s.ids.size() == n && s.windows.size() == n &&
+  EVTRAJ_CHECK(s.ids.size() == n && s.windows.size() == n && s.sample_index.size() == n &&
                    s.windows.inputs.size() == n * 3 * s.windows.w_in &&
                    s.windows.targets.size() == n * 3 * s.windows.w_out,
                source, ": ", s.ids.size(), " windows, dataset.json says ", n);

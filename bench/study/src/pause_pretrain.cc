@@ -111,10 +111,14 @@ StageOutput PausePretrainStage(const StageContext& context, const StageOutput& t
                        std::move(options), kPauseCode);
   const TrainOptions train = ToTrainOptions(context, &key, seed);
   return RunCached(context, std::move(key), [&](const fs::path& dir) {
-    std::vector<Track> paused;
+    // pauses on the joined throw (so a throw's draws do not depend on its cuts), then cut again
+    // where the run cut it: pauses only delay samples, they never add or drop one
+    std::vector<std::vector<Track>> paused;
     paused.reserve(w.sampled.size());
-    for (size_t i = 0; i < w.sampled.size(); ++i)
-      paused.push_back(AddTrackerPauses(w.sampled[i], pauses, DeriveSeed(seed, i, kPauseStream)));
+    for (size_t i = 0; i < w.sampled.size(); ++i) {
+      paused.push_back(CutLike(AddTrackerPauses(w.sampled[i], pauses, DeriveSeed(seed, i, kPauseStream)),
+                               w.sampled_stretches[i]));
+    }
     const Dataset dataset = BuildDataset(paused, SyntheticDataset(c, w.run));
     Seq2SeqModel model;
     model.shape = ModelShape(c.training, w.run);

@@ -38,6 +38,36 @@ std::vector<Track> SampleTracks(const std::vector<Track>& tracks, const SamplerO
   return out;
 }
 
+std::vector<Track> CutLike(const Track& track, const std::vector<Track>& like) {
+  std::vector<Track> out;
+  size_t begin = 0;
+  for (const Track& s : like) {
+    EVTRAJ_CHECK(begin + s.size() <= track.size(), "CutLike: stretches of ", begin + s.size(),
+                 "+ points for a track of ", track.size());
+    out.emplace_back(track.begin() + static_cast<std::ptrdiff_t>(begin),
+                     track.begin() + static_cast<std::ptrdiff_t>(begin + s.size()));
+    begin += s.size();
+  }
+  EVTRAJ_CHECK(begin == track.size(), "CutLike: stretches of ", begin, " points for a track of ",
+               track.size());
+  return out;
+}
+
+int64_t MaxGapUs(const BenchConfig& c) {
+  return static_cast<int64_t>(std::llround(c.sampling.max_gap_ms * 1000.0));
+}
+
+std::vector<std::vector<Track>> SampleStretches(const std::vector<Track>& tracks,
+                                                const SamplerOptions& sampler, int64_t max_gap_us) {
+  std::vector<std::vector<Track>> out;
+  out.reserve(tracks.size());
+  for (const Track& t : tracks) {
+    std::vector<Track>& stretches = out.emplace_back();
+    for (const Track& s : SplitAtGaps(t, max_gap_us)) stretches.push_back(SampleTrack(s, sampler));
+  }
+  return out;
+}
+
 DatasetOptions SyntheticDataset(const BenchConfig& c, const RunSpec& run) {
   DatasetOptions d;
   d.windows.w_in = run.w_in;
@@ -68,23 +98,40 @@ RunWindows SampleAndWindow(const BenchConfig& c, const std::vector<Track>& track
   RunWindows w;
   w.run = run;
   const SamplerOptions sampler = ToSampler(c, run);
+  // each throw cut at its tracking losses (sampling.max_gap_ms), each stretch sampled afresh;
+  // `sampled` keeps one track per throw (the stretches joined) for rates and plots
+  auto joined = [](const std::vector<std::vector<Track>>& throws) {
+    std::vector<Track> out;
+    out.reserve(throws.size());
+    for (const auto& stretches : throws) out.push_back(JoinStretches(stretches));
+    return out;
+  };
   if (!tracks.empty()) {
-    w.sampled = SampleTracks(tracks, sampler);
-    w.synthetic = BuildDataset(w.sampled, SyntheticDataset(c, run));
+    w.sampled_stretches = SampleStretches(tracks, sampler, MaxGapUs(c));
+    w.sampled = joined(w.sampled_stretches);
+    w.synthetic = BuildDataset(w.sampled_stretches, SyntheticDataset(c, run));
   }
   if (!recorded.empty()) {
     const DatasetOptions d = RecordedDataset(c, run);
-    w.recorded_sampled = SampleTracks(recorded, sampler);
+    w.recorded_stretches = SampleStretches(recorded, sampler, MaxGapUs(c));
+    const auto& stretches = w.recorded_stretches;
+    w.recorded_sampled = joined(stretches);
     // ids 2 i as BuildDataset gives throw i (2 i + 1 is its flip): the statistics group windows
     // by id / 2, so consecutive ids would pair two different recorded throws into one cluster
-    std::vector<int32_t> ids(w.recorded_sampled.size());
-    for (size_t i = 0; i < ids.size(); ++i) ids[i] = static_cast<int32_t>(2 * i);
-    w.recorded_all = MakeWindows(w.recorded_sampled, d.windows, ids);
+    std::vector<Track> flat;
+    std::vector<int32_t> ids;
+    for (size_t i = 0; i < stretches.size(); ++i) {
+      for (const Track& s : stretches[i]) {
+        flat.push_back(s);
+        ids.push_back(static_cast<int32_t>(2 * i));
+      }
+    }
+    w.recorded_all = MakeWindows(flat, d.windows, ids);
     for (const Split& fold : KFoldThrows(recorded.size(), RecordedFolds(c))) {
       // a fold whose training throws give no window (windows longer than the recorded
       // trajectories) stays empty: its stages report it as skipped
       try {
-        w.recorded_folds.push_back(BuildDataset(w.recorded_sampled, fold, d));
+        w.recorded_folds.push_back(BuildDataset(stretches, fold, d));
       } catch (const Error&) {
         Dataset empty;
         empty.split = fold;
@@ -119,6 +166,7 @@ json RunInputsJson(const std::string& tracks_hash, const std::string& recorded_h
 json RunOptionsJson(const BenchConfig& c, const RunSpec& run) {
   const KFoldOptions folds = RecordedFolds(c);
   return {{"sampler", ToSampler(c, run)},
+          {"max_gap_ms", c.sampling.max_gap_ms},
           {"synthetic_dataset", SyntheticDataset(c, run)},
           {"recorded_dataset", RecordedDataset(c, run)},
           {"recorded_folds",

@@ -119,15 +119,20 @@ KFoldOptions RecordedFolds(const BenchConfig& config);
 
 // Every track sampled by `sampler` (the only sampling of tracks in the study).
 std::vector<Track> SampleTracks(const std::vector<Track>& tracks, const SamplerOptions& sampler);
+// `track` cut into pieces of the sizes of `like`'s stretches (which must add up to its size).
+std::vector<Track> CutLike(const Track& track, const std::vector<Track>& like);
 
 // A run's samples and windows: the synthetic tracks split by trajectory, and the recorded
 // trajectories (all of them, and k-fold by throw: every recorded throw is in one fold's test
 // part). Computed once per run, shared by its trainings, baselines, sim-to-real and the report.
 struct RunWindows {
   RunSpec run;
+  // Per synthetic throw: its samples (stretches joined) and its stretches (sampling.max_gap_ms).
   std::vector<Track> sampled;
+  std::vector<std::vector<Track>> sampled_stretches;
   Dataset synthetic;
   std::vector<Track> recorded_sampled;
+  std::vector<std::vector<Track>> recorded_stretches;
   WindowSet recorded_all;
   std::vector<Dataset> recorded_folds;
 };

@@ -249,12 +249,32 @@ std::vector<Split> KFoldThrows(size_t count, const KFoldOptions& options) {
   return splits;
 }
 
+namespace {
+
+std::vector<std::vector<Track>> OneStretchEach(const std::vector<Track>& throws) {
+  std::vector<std::vector<Track>> out;
+  out.reserve(throws.size());
+  for (const Track& t : throws) out.push_back({t});
+  return out;
+}
+
+}  // namespace
+
 Dataset BuildDataset(const std::vector<Track>& throws, const DatasetOptions& options) {
+  return BuildDataset(OneStretchEach(throws), options);
+}
+
+Dataset BuildDataset(const std::vector<Track>& throws, const Split& split,
+                     const DatasetOptions& options) {
+  return BuildDataset(OneStretchEach(throws), split, options);
+}
+
+Dataset BuildDataset(const std::vector<std::vector<Track>>& throws, const DatasetOptions& options) {
   options.Validate();
   return BuildDataset(throws, SplitThrows(throws.size(), options.split), options);
 }
 
-Dataset BuildDataset(const std::vector<Track>& throws, const Split& split,
+Dataset BuildDataset(const std::vector<std::vector<Track>>& throws, const Split& split,
                      const DatasetOptions& options) {
   options.Validate();
   std::vector<char> seen(throws.size(), 0);
@@ -273,10 +293,14 @@ Dataset BuildDataset(const std::vector<Track>& throws, const Split& split,
     std::vector<Track> tracks;
     std::vector<int32_t> ids;
     for (int32_t i : indices) {
-      tracks.push_back(throws[static_cast<size_t>(i)]);
-      ids.push_back(2 * i);
-      if (options.flip_x) {
-        tracks.push_back(FlipX(throws[static_cast<size_t>(i)], options.width_px));
+      const std::vector<Track>& stretches = throws[static_cast<size_t>(i)];
+      for (const Track& s : stretches) {
+        tracks.push_back(s);
+        ids.push_back(2 * i);
+      }
+      if (!options.flip_x) continue;
+      for (const Track& s : stretches) {
+        tracks.push_back(FlipX(s, options.width_px));
         ids.push_back(2 * i + 1);
       }
     }

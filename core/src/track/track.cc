@@ -23,6 +23,22 @@ TrackPoint InterpolateBetween(const TrackPoint& a, const TrackPoint& b, int64_t 
   return {t_us, a.u_px + w * (b.u_px - a.u_px), a.v_px + w * (b.v_px - a.v_px)};
 }
 
+std::vector<Track> SplitAtGaps(const Track& track, int64_t max_gap_us) {
+  std::vector<Track> stretches;
+  for (size_t i = 0; i < track.size(); ++i) {
+    if (i == 0 || (max_gap_us > 0 && track[i].t_us - track[i - 1].t_us > max_gap_us))
+      stretches.emplace_back();
+    stretches.back().push_back(track[i]);
+  }
+  return stretches;
+}
+
+Track JoinStretches(const std::vector<Track>& stretches) {
+  Track out;
+  for (const Track& s : stretches) out.insert(out.end(), s.begin(), s.end());
+  return out;
+}
+
 std::optional<TrackPoint> InterpolateTrack(const Track& track, int64_t t_us) {
   if (track.empty() || t_us < track.front().t_us || t_us > track.back().t_us) return std::nullopt;
   // the first point at or after t_us; exists, as t_us <= back().t_us

@@ -88,6 +88,11 @@ struct SamplingConfig {
   // crossing, interpolated: samples exactly D apart, as a sampler on an event-rate tracker) or
   // "first-past" (the first tracker point at >= D px: overshoots by up to one tracker step).
   std::string spatial_mode = "crossing";
+  // A tracker output step longer than this (ms) is a tracking loss (the ball left the image or
+  // was occluded): the track is cut there, each stretch is sampled on its own and no window spans
+  // two. 0 = never cut (the former behaviour: a crossing or fixed-rate sampler interpolates
+  // straight across the gap, inventing samples that nobody observed).
+  double max_gap_ms = 0;
 };
 
 struct TrainingConfig {

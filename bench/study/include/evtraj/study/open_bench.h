@@ -49,6 +49,8 @@ struct ExportedSet {
   std::string name;
   WindowSet windows;
   std::vector<int64_t> ids;
+  // Each window's last input sample, as an index into its trajectory's exported samples.
+  std::vector<int64_t> sample_index;
 };
 // Reads set `name` of the export in `dir`, checking its file against the hash in dataset.json.
 ExportedSet LoadExportedSet(const std::filesystem::path& dir, const std::string& name);

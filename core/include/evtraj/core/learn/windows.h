@@ -126,4 +126,11 @@ Dataset BuildDataset(const std::vector<Track>& throws, const DatasetOptions& opt
 Dataset BuildDataset(const std::vector<Track>& throws, const Split& split,
                      const DatasetOptions& options = {});
 
+// The same for throws given as stretches (SplitAtGaps, each sampled on its own): windows never
+// span two stretches, and all of a throw's stretches (and their flips) share the throw's ids.
+Dataset BuildDataset(const std::vector<std::vector<Track>>& throws, const Split& split,
+                     const DatasetOptions& options = {});
+Dataset BuildDataset(const std::vector<std::vector<Track>>& throws,
+                     const DatasetOptions& options = {});
+
 }  // namespace evtraj

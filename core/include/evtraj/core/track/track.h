@@ -35,6 +35,15 @@ TrackPoint InterpolateBetween(const TrackPoint& a, const TrackPoint& b, int64_t 
 // (as ReadTrack guarantees); O(log n).
 std::optional<TrackPoint> InterpolateTrack(const Track& track, int64_t t_us);
 
+// `track` cut wherever consecutive points are more than max_gap_us apart: the tracker lost the
+// target (left the image, occluded), nothing was observed in between, so a sampler must not
+// interpolate across and a window must not span it. The stretches in order, each non-empty;
+// max_gap_us <= 0 gives the whole track as one stretch (an empty track gives none).
+std::vector<Track> SplitAtGaps(const Track& track, int64_t max_gap_us);
+
+// The stretches back in one track, in order.
+Track JoinStretches(const std::vector<Track>& stretches);
+
 // A CSV table of numbers with named columns (all values parsed as double; int64 microseconds up
 // to 2^53 are exact).
 struct CsvTable {
