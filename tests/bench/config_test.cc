@@ -97,6 +97,7 @@ TEST(BenchConfig, ErrorsNameFilePathAndExpectation) {
   ExpectError(head + R"("training": {"learning_rate": -0.1}})", {"/training/learning_rate"});
   ExpectError(head + R"("sampling": {"fixed_f_ms": [5, 0]}})", {"/sampling/fixed_f_ms/1"});
   ExpectError(head + R"("sampling": {"spatial_d_px": [2, 2]}})", {"distinct"});
+  ExpectError(head + R"("sampling": {"max_gap_ms": -1}})", {"/sampling/max_gap_ms", "[0, 100000]"});
   ExpectError(head + R"("windows": {"w_in_sweep": [20, 1]}})", {"/windows/w_in_sweep/1"});
   ExpectError(head + R"("baselines": {"restitution": 1.2}})", {"/baselines/restitution", "[0, 1]"});
   ExpectError(head + R"("training": {"decoder": "lstm"}})", {"/training/decoder", "\"repeat\""});

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "../shared_data.h"
 #include "evtraj/core/util/atomic_file.h"
@@ -419,6 +420,84 @@ TEST_F(OpenBench, RecordedSetsAreExportedAndScored) {
   const json ref = json::parse(ReadFile(e / "reference.json"));
   EXPECT_EQ(s["score"]["spatial_rmse_px"], ref["recorded"]["lstm_seed1"]["spatial_rmse_px"]);
   EXPECT_EQ(s["score"]["stats"], ref["recorded"]["lstm_seed1"]["stats"]);
+}
+
+// With sampling.max_gap_ms the recorded throws are cut where the tracker lost the ball (10 of
+// the 70 throws have a step over 50 ms): no window spans a cut, the exported sample indices jump
+// over it, and the online replay, which streams each throw's samples whole, still queries the
+// predictor at exactly the windows' samples and scores as offline.
+TEST_F(OpenBench, RecordedThrowsCutAtTrackingLossesReplayAsOffline) {
+  EVTRAJ_REQUIRE_SHARED("recorded/trajectories");
+  std::string text = TinyConfig(R"({"enabled": true, "path": ")" +
+                                (testing::SharedDir() / "recorded/trajectories").string() +
+                                R"(", "folds": 2})");
+  const std::string plain = R"("output_window_ms": 90})";
+  ASSERT_NE(text.find(plain), std::string::npos);
+  std::string cut = text;
+  cut.replace(cut.find(plain), plain.size(), R"("output_window_ms": 90, "max_gap_ms": 50})");
+  json windows;
+  for (const auto& [name, config_text] : {std::pair{"uncut", text}, {"cut", cut}}) {
+    const fs::path config = dir_ / (std::string("gap_") + name + ".json");
+    WriteFileAtomic(config, config_text);
+    const fs::path e = dir_ / (std::string("export_gap_") + name);
+    const Result r = Shell(kEvtraj + " export --quiet --format csv --study " + config.string() +
+                               " --cache " + (base_ / "cache").string() + " --out " + e.string(),
+                           dir_);
+    ASSERT_EQ(r.code, 0) << r.err;
+    windows[name] = json::parse(ReadFile(e / "dataset.json"))["sets"]["recorded"]["windows"];
+  }
+  // the windows that spanned a loss are gone, and only those: 70 throws, 10 of them cut
+  EXPECT_LT(windows["cut"].get<int64_t>(), windows["uncut"].get<int64_t>());
+  EXPECT_GT(windows["cut"].get<int64_t>(), windows["uncut"].get<int64_t>() * 8 / 10);
+
+  const fs::path e = dir_ / "export_gap_cut";
+  // sample_index (column 5): a throw's windows end at increasing samples, the first at w_in (10)
+  // unless the throw was cut before it (its earlier stretch too short for a window), and a later
+  // window resumes more than one sample after the previous one only across a cut
+  const std::string csv = ReadFile(e / "recorded.csv");
+  std::istringstream lines(csv);
+  std::string line;
+  std::getline(lines, line);
+  int resumed = 0;
+  int64_t last_trajectory = -1, last_index = -1;
+  while (std::getline(lines, line)) {
+    std::istringstream fields(line);
+    std::string f[5];
+    for (auto& x : f) std::getline(fields, x, ',');
+    const int64_t trajectory = std::stoll(f[1]), index = std::stoll(f[4]);
+    if (trajectory == last_trajectory) {
+      ASSERT_GT(index, last_index);
+      if (index > last_index + 1) ++resumed;
+    } else {
+      ASSERT_GE(index, 10);
+      if (index > 10) ++resumed;
+    }
+    last_trajectory = trajectory, last_index = index;
+  }
+  EXPECT_GT(resumed, 0) << "no window of a cut throw comes after its cut";
+
+  const fs::path model = e / "models/lstm_seed1";
+  ASSERT_EQ(Shell(kEvtraj + " predict --model " + model.string() + " --windows " + e.string() +
+                      " --set recorded --out " + (dir_ / "gap_offline.npz").string(),
+                  dir_)
+                .code,
+            0);
+  Result r = Shell(kEvtraj + " score --set recorded --windows " + e.string() + " --predictions " +
+                       (dir_ / "gap_offline.npz").string() + " --out " +
+                       (dir_ / "gap_offline.json").string(),
+                   dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = Shell(kEvtraj + " score --quiet --set recorded --windows " + e.string() + " --online '" +
+                kEvtraj + " predict --serve --model " + model.string() + "' --out " +
+                (dir_ / "gap_online.json").string(),
+            dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json offline = json::parse(ReadFile(dir_ / "gap_offline.json"));
+  const json online = json::parse(ReadFile(dir_ / "gap_online.json"));
+  EXPECT_EQ(online["score"]["windows"], offline["score"]["windows"]);
+  const double a = online["score"]["spatial_rmse_px"].get<double>();
+  const double b = offline["score"]["spatial_rmse_px"].get<double>();
+  EXPECT_NEAR(a, b, 1e-5 * b);
 }
 
 TEST_F(OpenBench, EveryRunOfTheStudyExportsItsWindows) {

@@ -115,3 +115,27 @@ TEST(InterpolateBetween, LinearAndEqualTimes) {
 
 }  // namespace
 }  // namespace evtraj
+
+namespace evtraj {
+namespace {
+
+TEST(SplitAtGaps, CutsOnlyWhereAStepExceedsTheGap) {
+  const Track t = {{0, 0, 0}, {10, 1, 0}, {60, 2, 0}, {111, 3, 0}, {112, 4, 0}, {300, 5, 0}};
+  // steps 10, 50 (= the gap: kept), 51, 1, 188
+  const std::vector<Track> s = SplitAtGaps(t, 50);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_EQ(s[0].size(), 3u);
+  EXPECT_EQ(s[1].size(), 2u);
+  EXPECT_EQ(s[1].front().t_us, 111);
+  ASSERT_EQ(s[2].size(), 1u);
+  EXPECT_EQ(s[2].front().u_px, 5);
+  const Track joined = JoinStretches(s);
+  ASSERT_EQ(joined.size(), t.size());
+  for (size_t i = 0; i < t.size(); ++i) EXPECT_EQ(joined[i].t_us, t[i].t_us);
+  EXPECT_EQ(SplitAtGaps(t, 0).size(), 1u);
+  EXPECT_EQ(SplitAtGaps(t, 1000).size(), 1u);
+  EXPECT_TRUE(SplitAtGaps({}, 50).empty());
+}
+
+}  // namespace
+}  // namespace evtraj

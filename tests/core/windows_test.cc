@@ -169,6 +169,44 @@ TEST(Windows, SplitIsSeededAndDeterministic) {
 namespace evtraj {
 namespace {
 
+// Throws as stretches: windows come from each stretch alone (none spans two) and keep the
+// throw's ids; one stretch per throw is the plain BuildDataset, window for window.
+TEST(Windows, StretchesOfAThrowAreWindowedApart) {
+  const Track a = MakeTrack(0, 30);
+  Track b = MakeTrack(1, 12);
+  for (TrackPoint& p : b) p.t_us += a.back().t_us + 100'000;  // after a tracking loss
+  std::vector<std::vector<Track>> throws(4);
+  throws[0] = {a, b};  // 30 + 12 points, cut between them
+  for (size_t k = 1; k < throws.size(); ++k) throws[k] = {MakeTrack(static_cast<int>(k) + 1, 20)};
+  DatasetOptions o;
+  o.windows.w_in = 5;
+  o.windows.w_out = 4;
+  Split split;
+  split.train = {0, 1, 2};
+  split.test = {3};
+  const Dataset d = BuildDataset(throws, split, o);
+  // throw 0: 21 + 3 windows (not 42 - 9 = 33 as one track), and as many for its flip
+  size_t from_throw0 = 0;
+  for (size_t i = 0; i < d.train.size(); ++i) {
+    if (d.train.trajectory[i] / 2 != 0) continue;
+    ++from_throw0;
+    // every window's samples lie in one stretch
+    const bool in_a = d.train.t_now_us[i] <= a.back().t_us;
+    const double last_target_t = d.train.t_now_us[i] + d.train.target(i)[3 * 3 + 2] * 1e3;
+    EXPECT_EQ(in_a, last_target_t <= static_cast<double>(a.back().t_us)) << "window " << i;
+  }
+  EXPECT_EQ(from_throw0, 2u * (21 + 3));
+  std::vector<Track> whole;
+  for (const auto& t : throws) whole.push_back(t.front());
+  const Dataset plain = BuildDataset(whole, split, o);
+  std::vector<std::vector<Track>> one(whole.size());
+  for (size_t k = 0; k < whole.size(); ++k) one[k] = {whole[k]};
+  const Dataset same = BuildDataset(one, split, o);
+  EXPECT_EQ(same.train.inputs, plain.train.inputs);
+  EXPECT_EQ(same.train.trajectory, plain.train.trajectory);
+  EXPECT_EQ(same.test.targets, plain.test.targets);
+}
+
 TEST(ConcatWindows, AppendsWindowsShiftsIdsAndRenormalisesOnTheUnion) {
   WindowOptions o;
   o.w_in = 3;
