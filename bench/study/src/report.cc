@@ -524,6 +524,27 @@ void FidelityMarkdown(const BenchConfig& config, const StudyResults& results,
   }
 }
 
+// The cuts at tracking losses, before the sim-to-real table (which they change most).
+void TrackingLossesMarkdown(const StudyResults& results, std::ostringstream& md) {
+  if (!results.has_tracking_losses) return;
+  const TrackingLossResult& l = results.tracking_losses;
+  auto side = [&](const TrackingLossSide& s) {
+    md << s.throws_cut << " of " << s.throws << " throws cut (" << s.stretches
+       << " stretches), " << s.windows << " windows of the main run against " << s.windows_uncut
+       << " uncut";
+  };
+  md << "Tracks are cut where the tracker emitted nothing for more than " << Fmt(l.max_gap_ms, 0)
+     << " ms (`sampling.max_gap_ms`: the ball left the image or was lost); each stretch is sampled "
+        "on its own and no window spans two. ";
+  md << "Synthetic: ";
+  side(l.synthetic);
+  if (l.has_recorded) {
+    md << "; recorded: ";
+    side(l.recorded);
+  }
+  md << " (flips not counted).\n\n";
+}
+
 // Sim-to-real over the recorded folds.
 void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
                        std::ostringstream& md) {
@@ -540,8 +561,9 @@ void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
                      "baselines"
                : std::string("folds"))
        << "; in brackets the 95 % bootstrap interval (over throws) of the RMSE pooled over "
-          "them.\n\n"
-       << "| model | spatial RMSE (px) | temporal RMSE (ms) |\n|---|---|---|\n";
+          "them.\n\n";
+    TrackingLossesMarkdown(results, md);
+    md << "| model | spatial RMSE (px) | temporal RMSE (ms) |\n|---|---|---|\n";
     const std::pair<const char*, const char*> models[] = {
         {"trained_on_recorded", "trained on recorded"},
         {"trained_on_synthetic", "trained on synthetic"},

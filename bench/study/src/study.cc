@@ -284,6 +284,35 @@ json SyntheticComparisons(const BenchConfig& config, const std::vector<Track>& t
   return comparisons;
 }
 
+// How much the cuts at tracking losses take from the main run (results.json "tracking_losses"):
+// throws cut and windows left, against the same tracks sampled and windowed whole.
+json TrackingLossesJson(const BenchConfig& config, const std::vector<Track>& tracks,
+                        const std::vector<Track>& recorded, const RunWindows& main) {
+  const SamplerOptions sampler = ToSampler(config, main.run);
+  WindowOptions windows;
+  windows.w_in = main.run.w_in;
+  windows.w_out = main.run.w_out;
+  auto side = [&](const std::vector<Track>& whole, const std::vector<std::vector<Track>>& cut) {
+    int64_t throws_cut = 0, stretches = 0;
+    std::vector<Track> flat;
+    for (const auto& s : cut) {
+      throws_cut += s.size() > 1 ? 1 : 0;
+      stretches += static_cast<int64_t>(s.size());
+      flat.insert(flat.end(), s.begin(), s.end());
+    }
+    return json{
+        {"throws", whole.size()},
+        {"throws_cut", throws_cut},
+        {"stretches", stretches},
+        {"windows", MakeWindows(flat, windows).size()},
+        {"windows_uncut", MakeWindows(SampleTracks(whole, sampler), windows).size()}};
+  };
+  json out = {{"max_gap_ms", config.sampling.max_gap_ms},
+              {"synthetic", side(tracks, main.sampled_stretches)}};
+  if (!recorded.empty()) out["recorded"] = side(recorded, main.recorded_stretches);
+  return out;
+}
+
 }  // namespace
 
 json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
@@ -350,6 +379,8 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   results["runs"] = sweep.runs;
   results["main_run"] = main_run.Label();
   results["figures"] = sweep.figures;
+  if (config.sampling.max_gap_ms > 0)
+    results["tracking_losses"] = TrackingLossesJson(config, tracks, recorded, main_windows);
 
   // The paper's comparisons as paired tests over the same test throws.
   json comparisons = SyntheticComparisons(config, tracks, run_results);

@@ -299,6 +299,21 @@ StudyResults ParseStudyResults(const json& results) {
     t.Num("tracker_error_mean_px", &s.track.tracker_error_mean_px);
     t.Num("tracker_error_p95_px", &s.track.tracker_error_p95_px);
   }
+  if (r.Has("tracking_losses")) {
+    s.has_tracking_losses = true;
+    const Reader l = r.Child("tracking_losses");
+    l.Num("max_gap_ms", &s.tracking_losses.max_gap_ms);
+    auto side = [](const Reader& c, TrackingLossSide* o) {
+      c.Integer("throws", &o->throws);
+      c.Integer("throws_cut", &o->throws_cut);
+      c.Integer("stretches", &o->stretches);
+      c.Integer("windows", &o->windows);
+      c.Integer("windows_uncut", &o->windows_uncut);
+    };
+    side(l.Child("synthetic"), &s.tracking_losses.synthetic);
+    s.tracking_losses.has_recorded = l.Has("recorded");
+    if (s.tracking_losses.has_recorded) side(l.Child("recorded"), &s.tracking_losses.recorded);
+  }
   if (r.Has("timings_s")) {
     const Reader t = r.Child("timings_s");
     for (const auto& [stage, seconds] : r.Raw("timings_s").items()) {

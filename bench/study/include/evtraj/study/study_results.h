@@ -174,6 +174,22 @@ struct TrackSummaryResult {
   double tracker_error_p95_px = NAN;
 };
 
+// The main run's tracks cut at tracking losses (sampling.max_gap_ms; results.json
+// "tracking_losses", absent when the study cuts nothing).
+struct TrackingLossSide {
+  int64_t throws = 0;
+  int64_t throws_cut = 0;
+  int64_t stretches = 0;
+  int64_t windows = 0;        // the main run's windows, flips excluded, with the cuts
+  int64_t windows_uncut = 0;  // the same sampled and windowed whole
+};
+struct TrackingLossResult {
+  double max_gap_ms = 0;
+  TrackingLossSide synthetic;
+  bool has_recorded = false;
+  TrackingLossSide recorded;
+};
+
 struct StudyResults {
   std::string program_version;
   std::string main_run;
@@ -190,6 +206,8 @@ struct StudyResults {
   SimToRealResult sim_to_real;
   std::vector<ComparisonResult> comparisons;
   TrackSummaryResult track;
+  bool has_tracking_losses = false;
+  TrackingLossResult tracking_losses;
   std::map<std::string, double> timings_s;
   // The end-point section as written by endpoint_stages.cc (null when off): its own schema.
   nlohmann::json endpoint;
