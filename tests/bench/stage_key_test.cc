@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <tuple>
 
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
@@ -152,6 +153,11 @@ TEST(StageKey, KeysHoldTheCodeOfTheModulesTheStageRuns) {
   EXPECT_EQ(track.key["code"]["core_track"], CodeHash("core_track"));
   EXPECT_EQ(train.key["code"]["core_learn"], CodeHash("core_learn"));
   EXPECT_EQ(train.key["code"]["stage_learn"], CodeHash("stage_learn"));
+  // and every key the build's toolchain (compiler, type, flags), readable in Toolchain()
+  for (const json* k : {&simulate.key, &track.key, &train.key})
+    EXPECT_EQ((*k)["code"]["toolchain"], CodeHash("toolchain"));
+  EXPECT_NE(Toolchain().find("GNU"), std::string::npos) << Toolchain();
+  EXPECT_NE(Toolchain().find("-march="), std::string::npos) << Toolchain();
   // a different code hash is a different key
   EXPECT_NE(KeyOf("train", train.key["inputs"], train.key["options"], {"core_learn"}).hash,
             KeyOf("train", train.key["inputs"], train.key["options"], {"core_track"}).hash);
@@ -163,20 +169,26 @@ TEST(StageKey, KeysHoldTheCodeOfTheModulesTheStageRuns) {
 }
 
 // The generator behind CodeHash: any edit of a hashed file changes its module's hash, a file
-// of another module does not.
+// of another module does not; another toolchain changes the toolchain entry alone.
 TEST(StageKey, CodeHashChangesWithAnyEditOfTheModulesFiles) {
   const fs::path dir = fs::temp_directory_path() / ("evtraj_code_hash_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   WriteFileAtomic(dir / "a.cc", "int a() { return 1; }\n");
   WriteFileAtomic(dir / "b.cc", "int b() { return 2; }\n");
-  WriteFileAtomic(dir / "inputs.cmake",
-                  "set(EVTRAJ_CODE_HASH_NAMES mod_a mod_b)\n"
-                  "set(EVTRAJ_CODE_HASH_FILES_mod_a \"" +
-                      (dir / "a.cc").string() +
-                      "\")\n"
-                      "set(EVTRAJ_CODE_HASH_FILES_mod_b \"" +
-                      (dir / "b.cc").string() + "\")\n");
+  auto inputs = [&](const std::string& toolchain) {
+    WriteFileAtomic(dir / "inputs.cmake",
+                    "set(EVTRAJ_CODE_HASH_NAMES mod_a mod_b)\n"
+                    "set(EVTRAJ_TOOLCHAIN \"" +
+                        toolchain +
+                        "\")\n"
+                        "set(EVTRAJ_CODE_HASH_FILES_mod_a \"" +
+                        (dir / "a.cc").string() +
+                        "\")\n"
+                        "set(EVTRAJ_CODE_HASH_FILES_mod_b \"" +
+                        (dir / "b.cc").string() + "\")\n");
+  };
+  inputs("GNU 12.2.0, Release: -O3 -march=x86-64-v3");
   auto generate = [&] {
     const std::string cmd = "cmake -DINPUTS=" + (dir / "inputs.cmake").string() +
                             " -DOUT=" + (dir / "table.cc").string() + " -DROOT=" + dir.string() +
@@ -187,14 +199,21 @@ TEST(StageKey, CodeHashChangesWithAnyEditOfTheModulesFiles) {
       const size_t at = text.find("{\"" + m + "\", \"");
       return at == std::string::npos ? std::string() : text.substr(at + m.size() + 6, 16);
     };
-    return std::pair{hash_of("mod_a"), hash_of("mod_b")};
+    return std::tuple{hash_of("mod_a"), hash_of("mod_b"), hash_of("toolchain")};
   };
   const auto before = generate();
-  ASSERT_EQ(before.first.size(), 16u);
+  ASSERT_EQ(std::get<0>(before).size(), 16u);
+  ASSERT_EQ(std::get<2>(before).size(), 16u);
   WriteFileAtomic(dir / "a.cc", "int a() { return 1; }  // a comment\n");
   const auto after = generate();
-  EXPECT_NE(after.first, before.first);
-  EXPECT_EQ(after.second, before.second);
+  EXPECT_NE(std::get<0>(after), std::get<0>(before));
+  EXPECT_EQ(std::get<1>(after), std::get<1>(before));
+  EXPECT_EQ(std::get<2>(after), std::get<2>(before));
+  // another build of the same files: only the toolchain entry moves
+  inputs("GNU 12.2.0, RelWithDebInfo: -O2 -g -march=x86-64-v3 -fsanitize=address,undefined");
+  const auto rebuilt = generate();
+  EXPECT_EQ(std::get<0>(rebuilt), std::get<0>(after));
+  EXPECT_NE(std::get<2>(rebuilt), std::get<2>(after));
   fs::remove_all(dir);
 }
 

@@ -11,9 +11,12 @@ std::string CodeHash(std::string_view module) {
        "' in the build's table (cmake/CodeHash.cmake)");
 }
 
+std::string Toolchain() { return detail::kToolchain; }
+
 nlohmann::json CodeHashes(const std::vector<std::string_view>& modules) {
   nlohmann::json out = nlohmann::json::object();
   for (std::string_view m : modules) out[std::string(m)] = CodeHash(m);
+  out["toolchain"] = CodeHash("toolchain");
   return out;
 }
 

@@ -327,7 +327,9 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   json results = {
       {"config", config_in.ToJson()},
       {"program",
-       {{"version", ProgramVersion()}, {"commit", ProgramCommit()}, {"code", AllCodeHashes()}}},
+       {{"version", ProgramVersion()}, {"commit", ProgramCommit()},
+        {"toolchain", Toolchain()},
+        {"code", AllCodeHashes()}}},
       {"program_version", options.program_version},
       {"machine", MachineJson()},
       {"cache_dir", options.cache_dir.string()}};

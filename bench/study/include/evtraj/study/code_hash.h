@@ -18,6 +18,7 @@ struct CodeHashEntry {
 };
 extern const CodeHashEntry kCodeHashes[];
 extern const int kCodeHashCount;
+extern const char* const kToolchain;
 }  // namespace detail
 
 // The hash (16 hex digits) of one module's sources: "core_util", "core_events", "core_track",
@@ -25,7 +26,12 @@ extern const int kCodeHashCount;
 // Throws evtraj::Error for an unknown module (a stage naming a module the build does not hash).
 std::string CodeHash(std::string_view module);
 
-// {module: hash} for the given modules: the "code" part of a stage key.
+// The build the hashes' "toolchain" entry is made of, readable: compiler and version, build type,
+// flags and instruction set, Eigen version.
+std::string Toolchain();
+
+// {module: hash} for the given modules and "toolchain" (the build's compiler, type and flags,
+// which change roundings): the "code" part of a stage key.
 nlohmann::json CodeHashes(const std::vector<std::string_view>& modules);
 
 // Every module's hash (for results.json).
