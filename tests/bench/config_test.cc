@@ -16,7 +16,7 @@ const fs::path kBench = fs::path(EVTRAJ_SOURCE_DIR) / "bench";
 TEST(BenchConfig, PaperConfigHasThePapersValues) {
   const BenchConfig c = LoadBenchConfig(kBench / "paper.json");
   EXPECT_EQ(c.name, "paper");
-  EXPECT_EQ(c.scene, (kBench / "../scenes/icub_table_calibrated.json").lexically_normal());
+  EXPECT_EQ(c.scene, (kBench / "../scenes/icub_table_calibrated_release.json").lexically_normal());
   EXPECT_TRUE(fs::exists(c.scene));
   EXPECT_EQ(c.dataset.throws, 250);
   EXPECT_EQ(c.dataset.trajectories(), 500);
