@@ -428,9 +428,9 @@ TEST_F(OpenBench, RecordedSetsAreExportedAndScored) {
 // predictor at exactly the windows' samples and scores as offline.
 TEST_F(OpenBench, RecordedThrowsCutAtTrackingLossesReplayAsOffline) {
   EVTRAJ_REQUIRE_SHARED("recorded/trajectories");
-  std::string text = TinyConfig(R"({"enabled": true, "path": ")" +
-                                (testing::SharedDir() / "recorded/trajectories").string() +
-                                R"(", "folds": 2})");
+  std::string text =
+      TinyConfig(R"({"enabled": true, "path": ")" +
+                 (testing::SharedDir() / "recorded/trajectories").string() + R"(", "folds": 2})");
   const std::string plain = R"("output_window_ms": 90})";
   ASSERT_NE(text.find(plain), std::string::npos);
   std::string cut = text;

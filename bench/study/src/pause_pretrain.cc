@@ -116,8 +116,9 @@ StageOutput PausePretrainStage(const StageContext& context, const StageOutput& t
     std::vector<std::vector<Track>> paused;
     paused.reserve(w.sampled.size());
     for (size_t i = 0; i < w.sampled.size(); ++i) {
-      paused.push_back(CutLike(AddTrackerPauses(w.sampled[i], pauses, DeriveSeed(seed, i, kPauseStream)),
-                               w.sampled_stretches[i]));
+      paused.push_back(
+          CutLike(AddTrackerPauses(w.sampled[i], pauses, DeriveSeed(seed, i, kPauseStream)),
+                  w.sampled_stretches[i]));
     }
     const Dataset dataset = BuildDataset(paused, SyntheticDataset(c, w.run));
     Seq2SeqModel model;

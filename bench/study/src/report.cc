@@ -529,9 +529,8 @@ void TrackingLossesMarkdown(const StudyResults& results, std::ostringstream& md)
   if (!results.has_tracking_losses) return;
   const TrackingLossResult& l = results.tracking_losses;
   auto side = [&](const TrackingLossSide& s) {
-    md << s.throws_cut << " of " << s.throws << " throws cut (" << s.stretches
-       << " stretches), " << s.windows << " windows of the main run against " << s.windows_uncut
-       << " uncut";
+    md << s.throws_cut << " of " << s.throws << " throws cut (" << s.stretches << " stretches), "
+       << s.windows << " windows of the main run against " << s.windows_uncut << " uncut";
   };
   md << "Tracks are cut where the tracker emitted nothing for more than " << Fmt(l.max_gap_ms, 0)
      << " ms (`sampling.max_gap_ms`: the ball left the image or was lost); each stretch is sampled "

@@ -300,12 +300,11 @@ json TrackingLossesJson(const BenchConfig& config, const std::vector<Track>& tra
       stretches += static_cast<int64_t>(s.size());
       flat.insert(flat.end(), s.begin(), s.end());
     }
-    return json{
-        {"throws", whole.size()},
-        {"throws_cut", throws_cut},
-        {"stretches", stretches},
-        {"windows", MakeWindows(flat, windows).size()},
-        {"windows_uncut", MakeWindows(SampleTracks(whole, sampler), windows).size()}};
+    return json{{"throws", whole.size()},
+                {"throws_cut", throws_cut},
+                {"stretches", stretches},
+                {"windows", MakeWindows(flat, windows).size()},
+                {"windows_uncut", MakeWindows(SampleTracks(whole, sampler), windows).size()}};
   };
   json out = {{"max_gap_ms", config.sampling.max_gap_ms},
               {"synthetic", side(tracks, main.sampled_stretches)}};
@@ -324,15 +323,15 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
       options.results_dir.empty() ? fs::path("results") / config.name : options.results_dir;
   fs::create_directories(results_dir);
 
-  json results = {
-      {"config", config_in.ToJson()},
-      {"program",
-       {{"version", ProgramVersion()}, {"commit", ProgramCommit()},
-        {"toolchain", Toolchain()},
-        {"code", AllCodeHashes()}}},
-      {"program_version", options.program_version},
-      {"machine", MachineJson()},
-      {"cache_dir", options.cache_dir.string()}};
+  json results = {{"config", config_in.ToJson()},
+                  {"program",
+                   {{"version", ProgramVersion()},
+                    {"commit", ProgramCommit()},
+                    {"toolchain", Toolchain()},
+                    {"code", AllCodeHashes()}}},
+                  {"program_version", options.program_version},
+                  {"machine", MachineJson()},
+                  {"cache_dir", options.cache_dir.string()}};
   json timings = json::object();
 
   // 1-2. per data set: simulate, then emulate + track (or the projected ground truth).
