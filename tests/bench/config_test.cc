@@ -114,6 +114,9 @@ TEST(BenchConfig, ErrorsNameFilePathAndExpectation) {
   ExpectError(head + R"("recorded": {"enabled": true, "path": "/no/such/dir"}})",
               {"/recorded/path", "/no/such/dir"});
   ExpectError(head + R"("recorded": {"enabled": "yes"}})", {"/recorded/enabled", "\"auto\""});
+  ExpectError(head + R"("recorded": {"enabled": true, "path": ")" + kBench.string() +
+                  R"(", "holdout": "/no/such/list.txt"}})",
+              {"/recorded/holdout", "/no/such/list.txt", "one per line"});
   ExpectError(head + R"("recorded": {"finetune": {"learning_rates": [0.01, 0]}}})",
               {"/recorded/finetune/learning_rates/1", "(0, 1]"});
   ExpectError(head + R"("recorded": {"finetune": {"learning_rates": []}}})",

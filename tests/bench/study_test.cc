@@ -131,8 +131,15 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   const fs::path root =
       fs::temp_directory_path() / ("evtraj_study_recorded_" + std::to_string(getpid()));
   const StudyOptions options = ScratchOptions(root);
+  // the last 5 recorded throws as the list the scene was not calibrated on
+  fs::create_directories(root);
+  WriteFileAtomic(
+      root / "holdout.txt",
+      "# not calibrated on\nreal_traj_00066.txt\nreal_traj_00067.txt\n"
+      "real_traj_00068\nreal_traj_00069.txt  # stems work too\n\nreal_traj_00070.txt\n");
   const std::string recorded = R"({"enabled": true, "path": ")" +
-                               (testing::SharedDir() / "recorded/trajectories").string() + R"("})";
+                               (testing::SharedDir() / "recorded/trajectories").string() +
+                               R"(", "holdout": ")" + (root / "holdout.txt").string() + R"("})";
   const json r = RunStudy(ParseBenchConfig(TinyConfig(3, recorded), "tiny.json", root), options);
   auto finite_positive = [](const json& errors) {
     const double e = errors["spatial_rmse_px"].get<double>();
@@ -166,6 +173,18 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
     const std::string v = c["verdict"].get<std::string>();
     EXPECT_TRUE(v == "holds" || v == "reversed" || v == "not resolved at this scale") << v;
   }
+  // each k-fold comparison again on the 5 listed throws alone
+  int kfold = 0, holdout = 0;
+  for (const json& c : r["comparisons"]) {
+    const std::string name = c["name"].get<std::string>();
+    if (name.rfind("recorded (k-fold): ", 0) == 0) ++kfold;
+    if (name.rfind("recorded, 5 throws not calibrated on (k-fold): ", 0) == 0) {
+      ++holdout;
+      EXPECT_EQ(c["throws"], 5) << name;
+    }
+  }
+  EXPECT_GT(kfold, 0);
+  EXPECT_EQ(holdout, kfold);
   // The shape table covers both sets; the recorded balls travel right to left, as the scene's.
   EXPECT_EQ(r["sim_vs_recorded"]["recorded"]["trajectories"], 70);
   EXPECT_EQ(r["sim_vs_recorded"]["synthetic"]["trajectories"], 8);

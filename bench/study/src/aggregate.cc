@@ -110,12 +110,20 @@ json CombineScores(const std::vector<json>& scores, const BenchConfig& c) {
 }
 
 json Compare(const std::string& name, const std::string& a_name, const json& a_score,
-             const std::string& b_name, const json& b_score, const BenchConfig& c) {
+             const std::string& b_name, const json& b_score, const BenchConfig& c,
+             const std::vector<int32_t>* only) {
   ClusterSums a = SumsFromJson(a_score.at("per_throw").at("spatial"));
   ClusterSums b = SumsFromJson(b_score.at("per_throw").at("spatial"));
   std::vector<int32_t> common;
   std::set_intersection(a.ids.begin(), a.ids.end(), b.ids.begin(), b.ids.end(),
                         std::back_inserter(common));
+  if (only) {
+    std::vector<int32_t> kept, sorted_only = *only;
+    std::sort(sorted_only.begin(), sorted_only.end());
+    std::set_intersection(common.begin(), common.end(), sorted_only.begin(), sorted_only.end(),
+                          std::back_inserter(kept));
+    common = std::move(kept);
+  }
   json out = {{"name", name},
               {"a", a_name},
               {"b", b_name},

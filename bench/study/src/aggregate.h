@@ -26,9 +26,11 @@ ClusterSums PoolSums(const std::vector<ClusterSums>& parts);
 // the first, and the mean of each figure in the usual fields (spatial_rmse_px, ...).
 nlohmann::json CombineScores(const std::vector<nlohmann::json>& scores, const BenchConfig& config);
 
-// A paired comparison "a beats b" on the throws both were tested on, with its verdict.
+// A paired comparison "a beats b" on the throws both were tested on (and, if `only` is given,
+// are in it: per-throw ids), with its verdict.
 nlohmann::json Compare(const std::string& name, const std::string& a_name,
                        const nlohmann::json& a_score, const std::string& b_name,
-                       const nlohmann::json& b_score, const BenchConfig& config);
+                       const nlohmann::json& b_score, const BenchConfig& config,
+                       const std::vector<int32_t>* only = nullptr);
 
 }  // namespace evtraj::study

@@ -184,6 +184,7 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
       }
     }
     f.String("path", {}, &c.recorded.path_text);
+    f.String("holdout", {}, &c.recorded.holdout_text);
     f.Int("folds", 2, 70, &c.recorded.folds);
     f.Bool("cross_validation", &c.recorded.cross_validation);
     f.Number("validation_fraction", Interval{0, 0.5, false}, &c.recorded.validation_fraction);
@@ -213,6 +214,13 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
                                          c.recorded.path.string() + " is not a directory");
     }
     c.recorded.enabled = c.recorded.mode == "on" || (c.recorded.mode == "auto" && exists);
+    if (!c.recorded.holdout_text.empty()) {
+      c.recorded.holdout = Resolve(base_dir, c.recorded.holdout_text);
+      if (c.recorded.enabled && !fs::is_regular_file(c.recorded.holdout))
+        f.BadMessage(f.PathOf("holdout"), c.recorded.holdout.string() +
+                                              " is not a file; expected a list of recorded file "
+                                              "names, one per line");
+    }
     f.Finish();
   }
   {
@@ -271,7 +279,7 @@ json BenchConfig::ToJson() const {
                   {"validation", static_cast<int>(split.validation)},
                   {"test", static_cast<int>(split.test)}};
   }
-  return {
+  json out = {
       {"name", name},
       {"scene", scene_text},
       {"dataset",
@@ -333,6 +341,8 @@ json BenchConfig::ToJson() const {
         {"epochs", endpoint.epochs},
         {"compare_fixed_f_ms", endpoint.compare_fixed_f_ms}}},
   };
+  if (!recorded.holdout_text.empty()) out["recorded"]["holdout"] = recorded.holdout_text;
+  return out;
 }
 
 }  // namespace evtraj::study

@@ -2,6 +2,7 @@
 
 #include <sys/utsname.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -313,6 +314,44 @@ json TrackingLossesJson(const BenchConfig& config, const std::vector<Track>& tra
   return out;
 }
 
+// The recorded throws listed in recorded.holdout (file names, '#' comments), as indices into
+// `names` (the recorded files' stems, sorted). Errors name the list, the line and the name.
+std::vector<int32_t> HoldoutThrows(const fs::path& list, const std::vector<std::string>& names) {
+  std::ifstream in(list);
+  EVTRAJ_CHECK(in, list.string(), ": cannot read the holdout list");
+  std::vector<int32_t> out;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (const size_t hash = line.find('#'); hash != std::string::npos) line.erase(hash);
+    const size_t b = line.find_first_not_of(" \t\r"), e = line.find_last_not_of(" \t\r");
+    if (b == std::string::npos) continue;
+    const std::string stem = fs::path(line.substr(b, e - b + 1)).stem().string();
+    const auto it = std::find(names.begin(), names.end(), stem);
+    EVTRAJ_CHECK(it != names.end(), list.string(), ":", number, ": '", stem,
+                 "' is not one of the recorded trajectories");
+    out.push_back(static_cast<int32_t>(it - names.begin()));
+  }
+  EVTRAJ_CHECK(!out.empty(), list.string(), ": no trajectory listed");
+  return out;
+}
+
+// Every k-fold sim-to-real comparison again on the throws the scene was not calibrated on.
+void AddHoldoutComparisons(const BenchConfig& config, const std::vector<std::string>& names,
+                           const json& gap, json* comparisons) {
+  const std::vector<int32_t> holdout = HoldoutThrows(config.recorded.holdout, names);
+  const std::string prefix = "recorded (k-fold): ";
+  const size_t count = comparisons->size();
+  for (size_t i = 0; i < count; ++i) {
+    const json c = (*comparisons)[i];
+    const std::string name = c["name"].get<std::string>();
+    const std::string a = c["a"].get<std::string>(), b = c["b"].get<std::string>();
+    if (name.rfind(prefix, 0) != 0 || !gap.contains(a) || !gap.contains(b)) continue;
+    comparisons->push_back(Compare("recorded, " + std::to_string(holdout.size()) +
+                                       " throws not calibrated on (k-fold): " + a + " vs " + b,
+                                   a, gap[a], b, gap[b], config, &holdout));
+  }
+}
+
 }  // namespace
 
 json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
@@ -361,9 +400,10 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
   const std::vector<Track>& tracks = data[0]->tracks;
 
   std::vector<Track> recorded;
+  std::vector<std::string> recorded_names;
   std::string recorded_hash = "none";
   if (config.recorded.enabled) {
-    recorded = ReadRecordedTrajectories(config.recorded.path);
+    recorded = ReadRecordedTrajectories(config.recorded.path, &recorded_names);
     recorded_hash = HashRecordedDir(config.recorded.path);
   }
 
@@ -389,6 +429,8 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
         SimToReal(first_context, main_trained, recorded_hash, main_windows, &timings, &comparisons);
     AddPauseRows(first_context, tracked, main_first, recorded_hash, main_windows,
                  &results["sim_to_real"], &timings, &comparisons);
+    if (!config.recorded.holdout.empty())
+      AddHoldoutComparisons(config, recorded_names, results["sim_to_real"], &comparisons);
     results["recorded_fig5a"] = RecordedSweep(first_context, recorded, recorded_hash, &timings);
     CompareSpatialFixed("recorded Fig. 5a (k-fold)",
                         Fig5aLabel(config, "spatial", config.windows.sweep_d_px, recorded),

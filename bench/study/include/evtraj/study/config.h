@@ -143,6 +143,11 @@ struct RecordedConfig {
   // As written in the file, and resolved against the config's folder.
   std::string path_text = "../../shared/recorded/trajectories";
   std::filesystem::path path;
+  // Optional list of recorded file names (one per line, '#' comments) that the scene was never
+  // calibrated on (scenes/recorded_holdout.txt): the k-fold comparisons are repeated on those
+  // throws alone, since the other throws were seen by the calibration. As written, and resolved.
+  std::string holdout_text;
+  std::filesystem::path holdout;
   // k-fold cross-validation by throw on the recorded trajectories (k >= 2): every recorded throw
   // is tested once; recorded tables report mean ± std over folds.
   int folds = 5;
