@@ -2,7 +2,6 @@
 // for predictors outside evtraj, with the reference scores the study computed on them.
 
 #include <cstdio>
-#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
@@ -32,23 +31,24 @@ namespace {
 struct SetToWrite {
   std::string name;
   const WindowSet* windows;
+  // Per throw (trajectory id / 2; a flip has its throw's stretch sizes): the stretches its
+  // windows were made from (RunWindows::sampled_stretches or recorded_stretches).
+  const std::vector<std::vector<Track>>* stretches;
   // trajectory id -> its samples (test and recorded only: what the online replay sends).
   std::map<int32_t, Track> samples;
 };
 
 // Each window's sample index in its (joined) trajectory: MakeWindows makes, stretch by stretch,
 // one window per sample with w_in samples before it and w_out after it in the same stretch.
-// `stretches_of(id)` gives the trajectory's stretches; the index is checked against the samples'
-// times when they are known.
-std::vector<int64_t> SampleIndices(
-    const SetToWrite& s, const std::function<const std::vector<Track>&(int32_t)>& stretches_of) {
+// The index is checked against the samples' times when they are known.
+std::vector<int64_t> SampleIndices(const SetToWrite& s) {
   const WindowSet& w = *s.windows;
   std::map<int32_t, std::vector<int64_t>> ends;
   for (int32_t id : w.trajectory) {
     if (ends.count(id)) continue;
     std::vector<int64_t>& e = ends[id];
     int64_t offset = 0;
-    for (const Track& stretch : stretches_of(id)) {
+    for (const Track& stretch : s.stretches->at(static_cast<size_t>(id / 2))) {
       const auto n = static_cast<int64_t>(stretch.size());
       for (int64_t i = w.w_in; i + w.w_out < n; ++i) e.push_back(offset + i);
       offset += n;
@@ -211,24 +211,18 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
   const RunWindows w = SampleAndWindow(config, tracks, recorded, spec);
   const DatasetOptions dataset = SyntheticDataset(config, spec);
 
-  std::vector<SetToWrite> sets = {{"train", &w.synthetic.train, {}},
-                                  {"validation", &w.synthetic.validation, {}},
-                                  {"test", &w.synthetic.test, {}}};
+  const auto* synthetic = &w.sampled_stretches;
+  std::vector<SetToWrite> sets = {{"train", &w.synthetic.train, synthetic, {}},
+                                  {"validation", &w.synthetic.validation, synthetic, {}},
+                                  {"test", &w.synthetic.test, synthetic, {}}};
   for (int32_t id : w.synthetic.test.trajectory) {
     if (sets[2].samples.count(id)) continue;
     const Track& t = w.sampled.at(static_cast<size_t>(id / 2));
     sets[2].samples[id] = id % 2 == 1 ? FlipX(t, dataset.width_px) : t;
   }
-  // a flip has its throw's stretches, mirrored: the same sizes
-  const auto synthetic_stretches = [&](int32_t id) -> const std::vector<Track>& {
-    return w.sampled_stretches.at(static_cast<size_t>(id / 2));
-  };
-  const auto recorded_stretches = [&](int32_t id) -> const std::vector<Track>& {
-    return w.recorded_stretches.at(static_cast<size_t>(id / 2));
-  };
   json folds = json::array();
   if (!recorded.empty()) {
-    sets.push_back({"recorded", &w.recorded_all, {}});
+    sets.push_back({"recorded", &w.recorded_all, &w.recorded_stretches, {}});
     for (int32_t id : w.recorded_all.trajectory)
       sets.back().samples.emplace(id, w.recorded_sampled.at(static_cast<size_t>(id / 2)));
     for (size_t k = 0; k < w.recorded_folds.size(); ++k) {
@@ -240,7 +234,7 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
       const std::string prefix = "recorded_fold" + std::to_string(k) + "_";
       for (const auto& [part, set] :
            {std::pair{"train", &f.train}, {"validation", &f.validation}, {"test", &f.test}}) {
-        if (set->size() > 0) sets.push_back({prefix + part, set, {}});
+        if (set->size() > 0) sets.push_back({prefix + part, set, &w.recorded_stretches, {}});
       }
     }
   }
@@ -260,9 +254,7 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
     for (size_t i = 0; i < ws.size(); ++i) ids[i] = next_id + static_cast<int64_t>(i);
     const std::vector<int32_t> throws = ThrowOfWindows(ws);
     const std::vector<WindowType> types = ClassifyWindows(ws);
-    const bool is_recorded = s.name.rfind("recorded", 0) == 0;
-    const std::vector<int64_t> sample_index =
-        is_recorded ? SampleIndices(s, recorded_stretches) : SampleIndices(s, synthetic_stretches);
+    const std::vector<int64_t> sample_index = SampleIndices(s);
     const std::string file = s.name + "." + options.format;
     if (options.format == "npz") {
       const int64_t n = static_cast<int64_t>(ws.size());

@@ -341,7 +341,7 @@ void AddHoldoutComparisons(const BenchConfig& config, const std::vector<std::str
   const std::string prefix = "recorded (k-fold): ";
   const size_t count = comparisons->size();
   for (size_t i = 0; i < count; ++i) {
-    const json c = (*comparisons)[i];
+    const json c = (*comparisons)[i];  // a copy: push_back below may reallocate
     const std::string name = c["name"].get<std::string>();
     const std::string a = c["a"].get<std::string>(), b = c["b"].get<std::string>();
     if (name.rfind(prefix, 0) != 0 || !gap.contains(a) || !gap.contains(b)) continue;
