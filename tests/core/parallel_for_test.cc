@@ -89,6 +89,9 @@ TEST(ParallelFor, StopsHandingOutIndicesAfterAFailure) {
                            [&](int64_t i) {
                              ran.fetch_add(1);
                              if (i == 10) throw Error("stop");
+                             // Without the pause the other workers could run all the
+                             // indices while the failing one is descheduled (2 cores).
+                             std::this_thread::sleep_for(std::chrono::microseconds(100));
                            }),
                Error);
   // indices below the failing one all run; far fewer than all of them do
