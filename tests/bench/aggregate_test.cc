@@ -46,5 +46,16 @@ TEST(Compare, TheMedianRatioOfAnEvenCountIsTheMeanOfTheMiddleTwo) {
   EXPECT_NEAR(c["per_throw"]["median_ratio"].get<double>(), (1.0 + 1.5) / 2, 1e-12);
 }
 
+TEST(Compare, OnASubsetEachSidesPooledRmseIsOverThoseThrowsOnly) {
+  // throws 0 and 1 only: A's pooled RMSE sqrt((1 + 9) / 2), B's 2; throw 2 (A 30 px) is left out
+  const std::vector<int32_t> only = {1, 0, 7};  // 7 is in neither score
+  const json c =
+      Compare("test", "a", ScoreOf({1, 3, 30}), "b", ScoreOf({2, 2, 2}), BenchConfig{}, &only);
+  EXPECT_EQ(c["throws"], 2);
+  EXPECT_NEAR(c["pooled_rmse_px"]["a"].get<double>(), std::sqrt(5.0), 1e-12);
+  EXPECT_NEAR(c["pooled_rmse_px"]["b"].get<double>(), 2.0, 1e-12);
+  EXPECT_NEAR(c["comparison"]["difference"]["value"].get<double>(), std::sqrt(5.0) - 2.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace evtraj::study

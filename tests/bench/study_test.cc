@@ -181,6 +181,9 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
     if (name.rfind("recorded, 5 throws not calibrated on (k-fold): ", 0) == 0) {
       ++holdout;
       EXPECT_EQ(c["throws"], 5) << name;
+      // a subset has no row of its own: each side's RMSE over the 5 throws comes with it
+      EXPECT_GT(c["pooled_rmse_px"]["a"].get<double>(), 0) << name;
+      EXPECT_GT(c["pooled_rmse_px"]["b"].get<double>(), 0) << name;
     }
   }
   EXPECT_GT(kfold, 0);
@@ -193,6 +196,7 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EXPECT_TRUE(fs::exists(options.results_dir / "sim_vs_recorded.png"));
   const std::string report = ReadFile(options.results_dir / "report.md");
   EXPECT_NE(report.find("trained on synthetic + recorded"), std::string::npos);
+  EXPECT_NE(report.find("| trained_on_recorded ("), std::string::npos);  // with its pooled RMSE
   // a failing fidelity row of a diagnosed statistic says, from the data, what it is missing
   int diagnosed = 0;
   for (const json& row : r["fidelity"]["rows"]) {

@@ -138,6 +138,8 @@ json Compare(const std::string& name, const std::string& a_name, const json& a_s
   const ClusterSums ra = Restrict(a, common), rb = Restrict(b, common);
   const PairedComparison cmp = ComparePaired(ra, rb, StudyBootstrap(c));
   out["comparison"] = ComparisonToJson(cmp, c.statistics.alpha, false);
+  // each side's own pooled RMSE over these throws: a subset (the holdout) has no row elsewhere
+  out["pooled_rmse_px"] = {{"a", ra.Rmse()}, {"b", rb.Rmse()}};
   // the per-throw view beside the pooled one: a few throws with large errors can decide the
   // pooled RMSE against what most throws show (the Wilcoxon test's side)
   out["per_throw"] = PerThrowDirection(ra, rb);

@@ -621,7 +621,12 @@ void ComparisonsMarkdown(const BenchConfig& config, const StudyResults& results,
           "median A / B | verdict |\n"
        << "|---|---|---|---|---|---|---|---|---|\n";
     for (const ComparisonResult& cmp : results.comparisons) {
-      md << "| " << cmp.name << " | " << cmp.throws << " | " << cmp.a << " | " << cmp.b << " | ";
+      // each side with its pooled RMSE over these throws, when the results carry it
+      auto side = [](const std::string& name, double pooled) {
+        return std::isnan(pooled) ? name : name + " (" + Fmt(pooled) + " px)";
+      };
+      md << "| " << cmp.name << " | " << cmp.throws << " | " << side(cmp.a, cmp.pooled_a) << " | "
+         << side(cmp.b, cmp.pooled_b) << " | ";
       if (cmp.tested) {
         const IntervalResult& d = cmp.difference;
         md << Fmt(d.value) << " [" << Fmt(d.ci_low) << ", " << Fmt(d.ci_high) << "] | "

@@ -231,6 +231,10 @@ void Read(const Reader& r, ComparisonResult* o) {
     r.Child("per_throw").Integer("a_better", &o->a_better_throws);
     r.Child("per_throw").Num("median_ratio", &o->median_ratio);
   }
+  if (r.Has("pooled_rmse_px")) {
+    r.Child("pooled_rmse_px").Num("a", &o->pooled_a);
+    r.Child("pooled_rmse_px").Num("b", &o->pooled_b);
+  }
 }
 
 }  // namespace

@@ -166,6 +166,9 @@ struct ComparisonResult {
   // per throw: on how many A's RMSE is lower (-1: not in the results), the median of A / B
   int a_better_throws = -1;
   double median_ratio = NAN;
+  // each side's pooled RMSE over the compared throws (NAN: results made before they had it)
+  double pooled_a = NAN;
+  double pooled_b = NAN;
 };
 
 struct TrackSummaryResult {
