@@ -16,6 +16,7 @@ add_executable(evtraj
   app/cmd_calibrate.cc
   app/cmd_export.cc
   app/cmd_score.cc
+  app/cmd_compare.cc
   app/predict_modes.cc
 )
 target_include_directories(evtraj PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -84,6 +85,7 @@ add_library(evtraj_study_driver
   study/src/run_windows.cc
   study/src/stage_util.cc
   study/src/study.cc
+  study/src/compare_rows.cc
   study/src/sim_to_real.cc
   study/src/score.cc
   study/src/export.cc

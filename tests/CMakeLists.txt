@@ -95,6 +95,10 @@ evtraj_test(bench/pause_pretrain LIBS evtraj::study_driver)
 target_include_directories(bench_pause_pretrain_test PRIVATE ${PROJECT_SOURCE_DIR}/bench/study/src)
 evtraj_test(bench/aggregate LIBS evtraj::study_driver)
 target_include_directories(bench_aggregate_test PRIVATE ${PROJECT_SOURCE_DIR}/bench/study/src)
+evtraj_test(bench/compare_rows LIBS evtraj::study_driver)
+add_test(NAME bench_compare_cli
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench/compare_cli_test.sh $<TARGET_FILE:evtraj>)
+set_tests_properties(bench_compare_cli PROPERTIES LABELS "bench")
 add_test(NAME bench_baseline_cli
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench/baseline_cli_test.sh $<TARGET_FILE:evtraj>)
 set_tests_properties(bench_baseline_cli PROPERTIES LABELS "bench")

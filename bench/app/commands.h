@@ -36,6 +36,9 @@ void AddBenchCommand(CLI::App& app);
 // `evtraj train` (cmd_train.cc): the seq2seq LSTM on sampled trajectories to a model folder.
 void AddTrainCommand(CLI::App& app);
 
+// `evtraj compare` (cmd_compare.cc): the study's paired comparison of two results rows.
+void AddCompareCommand(CLI::App& app);
+
 // `evtraj evaluate` (cmd_evaluate.cc): spatial/temporal RMSE of a model, as JSON.
 void AddEvaluateCommand(CLI::App& app);
 

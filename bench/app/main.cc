@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   evtraj::app::AddBenchCommand(app);
   evtraj::app::AddExportCommand(app);
   evtraj::app::AddScoreCommand(app);
+  evtraj::app::AddCompareCommand(app);
   app.get_formatter()->column_width(40);
 
   try {

@@ -29,6 +29,7 @@
 #include "evtraj/core/util/progress.h"
 #include "evtraj/core/util/quantile.h"
 #include "evtraj/study/code_hash.h"
+#include "evtraj/study/compare_rows.h"
 #include "evtraj/study/fidelity_diagnosis.h"
 #include "pause_pretrain.h"
 #include "report.h"
@@ -313,31 +314,10 @@ json TrackingLossesJson(const BenchConfig& config, const std::vector<Track>& tra
   return out;
 }
 
-// The recorded throws listed in recorded.holdout (file names, '#' comments), as indices into
-// `names` (the recorded files' stems, sorted). Errors name the list, the line and the name.
-std::vector<int32_t> HoldoutThrows(const fs::path& list, const std::vector<std::string>& names) {
-  std::ifstream in(list);
-  EVTRAJ_CHECK(in, list.string(), ": cannot read the holdout list");
-  std::vector<int32_t> out;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (const size_t hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    const size_t b = line.find_first_not_of(" \t\r"), e = line.find_last_not_of(" \t\r");
-    if (b == std::string::npos) continue;
-    const std::string stem = fs::path(line.substr(b, e - b + 1)).stem().string();
-    const auto it = std::find(names.begin(), names.end(), stem);
-    EVTRAJ_CHECK(it != names.end(), list.string(), ":", number, ": '", stem,
-                 "' is not one of the recorded trajectories");
-    out.push_back(static_cast<int32_t>(it - names.begin()));
-  }
-  EVTRAJ_CHECK(!out.empty(), list.string(), ": no trajectory listed");
-  return out;
-}
-
 // Every k-fold sim-to-real comparison again on the throws the scene was not calibrated on.
 void AddHoldoutComparisons(const BenchConfig& config, const std::vector<std::string>& names,
                            const json& gap, json* comparisons) {
-  const std::vector<int32_t> holdout = HoldoutThrows(config.recorded.holdout, names);
+  const std::vector<int32_t> holdout = ListedThrows(config.recorded.holdout, names);
   const std::string prefix = "recorded (k-fold): ";
   const size_t count = comparisons->size();
   for (size_t i = 0; i < count; ++i) {

@@ -1,0 +1,120 @@
+// `evtraj compare`: the study's paired comparison of two rows of results files (the same or two
+// studies), on every throw both were scored on or on a list of recorded throws: e.g. a
+// synthetic-only model whose scene was calibrated without a block of throws, on that block,
+// against the recorded-only k-fold (docs/calibration.md, calibration by blocks).
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "evtraj/core/track/recorded.h"
+#include "evtraj/core/util/atomic_file.h"
+#include "evtraj/core/util/error.h"
+#include "evtraj/study/compare_rows.h"
+
+namespace evtraj::app {
+
+namespace {
+
+struct CompareArgs {
+  std::vector<std::filesystem::path> a;
+  std::filesystem::path b;
+  std::string a_row, b_row;
+  std::vector<std::filesystem::path> only;
+  std::filesystem::path recorded;
+  std::filesystem::path out;
+};
+
+std::string Fmt(double x, int digits = 2) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+// The name a row goes by in the table: its last pointer segment.
+std::string RowName(const std::string& pointer) {
+  const size_t slash = pointer.find_last_of('/');
+  return slash == std::string::npos ? pointer : pointer.substr(slash + 1);
+}
+
+void RunCompare(const CompareArgs& a) {
+  EVTRAJ_CHECK(a.a.size() == 1 || a.only.size() == a.a.size(), "compare: with ", a.a.size(),
+               " --a files give one --only list per file (got ", a.only.size(), ")");
+  EVTRAJ_CHECK(a.only.size() <= a.a.size(), "compare: ", a.only.size(),
+               " --only lists for one --a file; join the lists");
+  std::vector<nlohmann::json> scores;
+  for (const auto& path : a.a) scores.push_back(study::ScoreAt(path, a.a_row));
+  const nlohmann::json sb = study::ScoreAt(a.b, a.b_row);
+  std::optional<std::vector<int32_t>> only;
+  nlohmann::json sa = scores[0];
+  if (!a.only.empty()) {
+    EVTRAJ_CHECK(!a.recorded.empty(),
+                 "compare: --only needs --recorded DIR, the folder the studies read (its sorted "
+                 "file names give the throws' ids)");
+    std::vector<std::string> names;
+    ReadRecordedTrajectories(a.recorded, &names);
+    std::vector<std::vector<int32_t>> lists;
+    only.emplace();
+    for (const auto& list : a.only) {
+      lists.push_back(study::ListedThrows(list, names));
+      only->insert(only->end(), lists.back().begin(), lists.back().end());
+    }
+    sa = study::JoinScores(scores, lists);
+  }
+  std::string an = RowName(a.a_row), bn = RowName(a.b_row);
+  if (an == bn) an += " (A)", bn += " (B)";
+  const nlohmann::json c = study::CompareScores(an, sa, bn, sb, only ? &*only : nullptr);
+  if (!a.out.empty()) WriteFileAtomic(a.out, c.dump(1) + "\n");
+  std::printf(
+      "| throws | A | B | A / B | A - B (px) [interval] | Wilcoxon p | A better on | "
+      "verdict on \"A beats B\" |\n|---|---|---|---|---|---|---|---|\n");
+  if (!c.contains("comparison")) {
+    std::printf("| %d | %s | %s | n/a | n/a | n/a | n/a | %s (%s) |\n", c["throws"].get<int>(),
+                an.c_str(), bn.c_str(), c["verdict"].get<std::string>().c_str(),
+                c.value("note", "").c_str());
+    return;
+  }
+  const double pa = c["pooled_rmse_px"]["a"], pb = c["pooled_rmse_px"]["b"];
+  const nlohmann::json& d = c["comparison"]["difference"];
+  std::printf("| %d | %s %s px | %s %s px | %s | %s [%s, %s] | %.2g | %d / %d | %s |\n",
+              c["throws"].get<int>(), an.c_str(), Fmt(pa).c_str(), bn.c_str(), Fmt(pb).c_str(),
+              Fmt(pa / pb).c_str(), Fmt(d["value"]).c_str(), Fmt(d["ci_low"]).c_str(),
+              Fmt(d["ci_high"]).c_str(), c["comparison"]["wilcoxon"]["p"].get<double>(),
+              c["per_throw"]["a_better"].get<int>(), c["throws"].get<int>(),
+              c["verdict"].get<std::string>().c_str());
+}
+
+}  // namespace
+
+void AddCompareCommand(CLI::App& app) {
+  auto a = std::make_shared<CompareArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "compare",
+      "Paired comparison (pooled RMSE difference with its bootstrap interval, Wilcoxon, per-throw "
+      "count, verdict) of two score rows of results.json files, on the throws both were scored "
+      "on or on a list of recorded throws");
+  cmd->add_option("--a", a->a,
+                  "results.json of predictor A (required); several, each with its own --only "
+                  "list, make one A of their listed throws (a calibration by blocks)")
+      ->required();
+  cmd->add_option("--a-row", a->a_row,
+                  "JSON pointer to A's score, e.g. /runs/spatial_D2_in20_out45/recorded/lstm "
+                  "(required)")
+      ->required();
+  cmd->add_option("--b", a->b, "results.json of predictor B (required)")->required();
+  cmd->add_option("--b-row", a->b_row,
+                  "JSON pointer to B's score, e.g. /sim_to_real/"
+                  "trained_on_recorded (required)")
+      ->required();
+  cmd->add_option("--only", a->only,
+                  "file listing the recorded throws to compare on (one name a line, # comments), "
+                  "e.g. scenes/recorded_holdout.txt; one per --a file");
+  cmd->add_option("--recorded", a->recorded,
+                  "the recorded trajectories folder both studies read (with --only)");
+  cmd->add_option("--out", a->out, "JSON of the comparison");
+  cmd->callback([a] { RunCompare(*a); });
+}
+
+}  // namespace evtraj::app
