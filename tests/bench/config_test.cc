@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
 
 #include "evtraj/core/util/error.h"
 
@@ -41,6 +44,33 @@ TEST(BenchConfig, EveryShippedConfigLoadsAndRoundTrips) {
     const BenchConfig again = ParseBenchConfig(c.ToJson().dump(), "roundtrip", kBench);
     EXPECT_EQ(again.ToJson(), c.ToJson()) << name;
   }
+}
+
+TEST(BenchConfig, CalibrationBlockConfigsEachHaveTheirSceneAndTheBlocksPartitionTheThrows) {
+  const fs::path scenes = kBench / "../scenes/calibration_blocks";
+  std::set<std::string> listed;
+  size_t lines = 0;
+  for (int k = 0; k < 5; ++k) {
+    for (const char* suffix : {"", "_250"}) {
+      const std::string name = "block" + std::to_string(k) + suffix;
+      const BenchConfig c = LoadBenchConfig(kBench / "calibration_blocks" / (name + ".json"));
+      EXPECT_EQ(c.scene, (scenes / ("scene" + std::to_string(k) + ".json")).lexically_normal());
+      EXPECT_TRUE(fs::exists(c.scene)) << c.scene;
+      EXPECT_FALSE(c.recorded.cross_validation) << name;  // scored on every throw, no k-fold
+      EXPECT_EQ(c.training.seeds.size(), 3u) << name;
+    }
+    std::ifstream in(scenes / ("block" + std::to_string(k) + ".txt"));
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      listed.insert(line);
+      ++lines;
+    }
+  }
+  // five blocks of 14 consecutive throws: each of the 70 recorded throws exactly once
+  EXPECT_EQ(lines, 70u);
+  ASSERT_EQ(listed.size(), 70u);
+  EXPECT_EQ(*listed.begin(), "real_traj_00001.txt");
+  EXPECT_EQ(*listed.rbegin(), "real_traj_00070.txt");
 }
 
 TEST(BenchConfig, DefaultsFillMissingSections) {
