@@ -4,7 +4,6 @@
 // against the recorded-only k-fold (docs/calibration.md, calibration by blocks).
 #include <cstdio>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,14 +39,14 @@ std::string RowName(const std::string& pointer) {
 }
 
 void RunCompare(const CompareArgs& a) {
-  EVTRAJ_CHECK(a.a.size() == 1 || a.only.size() == a.a.size(), "compare: with ", a.a.size(),
-               " --a files give one --only list per file (got ", a.only.size(), ")");
-  EVTRAJ_CHECK(a.only.size() <= a.a.size(), "compare: ", a.only.size(),
-               " --only lists for one --a file; join the lists");
+  EVTRAJ_CHECK(a.only.size() == a.a.size() || (a.a.size() == 1 && a.only.empty()),
+               "compare: ", a.a.size(), " --a files need ",
+               a.a.size() > 1 ? "one --only list each" : "at most one --only list", " (got ",
+               a.only.size(), ")");
   std::vector<nlohmann::json> scores;
   for (const auto& path : a.a) scores.push_back(study::ScoreAt(path, a.a_row));
   const nlohmann::json sb = study::ScoreAt(a.b, a.b_row);
-  std::optional<std::vector<int32_t>> only;
+  // the joined A holds the listed throws only, so the comparison needs no list of its own
   nlohmann::json sa = scores[0];
   if (!a.only.empty()) {
     EVTRAJ_CHECK(!a.recorded.empty(),
@@ -56,16 +55,12 @@ void RunCompare(const CompareArgs& a) {
     std::vector<std::string> names;
     ReadRecordedTrajectories(a.recorded, &names);
     std::vector<std::vector<int32_t>> lists;
-    only.emplace();
-    for (const auto& list : a.only) {
-      lists.push_back(study::ListedThrows(list, names));
-      only->insert(only->end(), lists.back().begin(), lists.back().end());
-    }
+    for (const auto& list : a.only) lists.push_back(study::ListedThrows(list, names));
     sa = study::JoinScores(scores, lists);
   }
   std::string an = RowName(a.a_row), bn = RowName(a.b_row);
   if (an == bn) an += " (A)", bn += " (B)";
-  const nlohmann::json c = study::CompareScores(an, sa, bn, sb, only ? &*only : nullptr);
+  const nlohmann::json c = study::CompareScores(an, sa, bn, sb);
   if (!a.out.empty()) WriteFileAtomic(a.out, c.dump(1) + "\n");
   std::printf(
       "| throws | A | B | A / B | A - B (px) [interval] | Wilcoxon p | A better on | "

@@ -7,23 +7,12 @@
 #include <cmath>
 
 #include "evtraj/study/config.h"
+#include "per_throw_score.h"
 
 namespace evtraj::study {
 namespace {
 
 using json = nlohmann::json;
-
-// A score whose throw i has RMSE errors[i] over 10 points.
-json ScoreOf(const std::vector<double>& errors) {
-  json ids = json::array(), squared = json::array(), points = json::array();
-  for (size_t i = 0; i < errors.size(); ++i) {
-    ids.push_back(static_cast<int>(i));
-    squared.push_back(errors[i] * errors[i] * 10);
-    points.push_back(10.0);
-  }
-  const json sums = {{"ids", ids}, {"squared", squared}, {"points", points}};
-  return {{"per_throw", {{"spatial", sums}, {"temporal", sums}}}};
-}
 
 TEST(Compare, CountsThrowsOnEachSideWhereOneThrowDecidesThePooledRmse) {
   // A is 20 % better on 19 of 20 throws and far worse on one: the pooled RMSE favours B

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "evtraj/core/util/error.h"
+#include "per_throw_score.h"
 
 namespace evtraj::study {
 namespace {
@@ -19,17 +20,6 @@ fs::path Write(const std::string& name, const std::string& text) {
   const fs::path p = fs::temp_directory_path() / ("evtraj_compare_rows_" + name);
   std::ofstream(p) << text;
   return p;
-}
-
-// Throw i has RMSE errors[i] over 10 points.
-json ScoreOf(const std::vector<double>& errors) {
-  json ids = json::array(), squared = json::array(), points = json::array();
-  for (size_t i = 0; i < errors.size(); ++i) {
-    ids.push_back(static_cast<int>(i));
-    squared.push_back(errors[i] * errors[i] * 10);
-    points.push_back(10.0);
-  }
-  return {{"per_throw", {{"spatial", {{"ids", ids}, {"squared", squared}, {"points", points}}}}}};
 }
 
 TEST(ListedThrows, NamesMapToTheirIndexAndUnknownNamesAreErrors) {
