@@ -50,6 +50,7 @@ evtraj_code_hash(stage_learn ${CMAKE_CURRENT_SOURCE_DIR}/study/src/learn_stages.
 evtraj_code_hash(stage_endpoint ${CMAKE_CURRENT_SOURCE_DIR}/study/src/endpoint_stages.cc)
 evtraj_code_hash(stage_pretrain ${CMAKE_CURRENT_SOURCE_DIR}/study/src/pause_pretrain.cc
                  ${CMAKE_CURRENT_SOURCE_DIR}/study/src/pause_pretrain.h)
+evtraj_code_hash(stage_tracker_bias ${CMAKE_CURRENT_SOURCE_DIR}/study/src/tracker_bias_apply.cc)
 evtraj_code_hash_generate(${CMAKE_CURRENT_BINARY_DIR}/code_hash_table.cc)
 add_custom_target(evtraj_build_info
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/build_info.cc -DROOT=${PROJECT_SOURCE_DIR}
@@ -94,12 +95,13 @@ add_library(evtraj_study_driver
   study/src/endpoint_stages.cc
   study/src/endpoint_report.cc
   study/src/fidelity_diagnosis.cc
+  study/src/tracker_bias_apply.cc
 )
 add_library(evtraj::study_driver ALIAS evtraj_study_driver)
 target_include_directories(evtraj_study_driver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/study/include)
 target_link_libraries(evtraj_study_driver
   PUBLIC evtraj::study evtraj::core
-  PRIVATE evtraj::sim evtraj::emulator evtraj::plot evtraj_warnings)
+  PRIVATE evtraj::sim evtraj::calib evtraj::emulator evtraj::plot evtraj_warnings)
 target_link_libraries(evtraj PRIVATE evtraj::study_driver)
 
 if(EVTRAJ_BUILD_BENCHMARKS)

@@ -326,7 +326,8 @@ void AddCalibrateCommand(CLI::App& app) {
       ->expected(2);
   cmd->add_flag(
       "--fixed-camera", [a](int64_t) { a->options.fit_camera = false; },
-      "keep the scene's camera (fit throws only)");
+      "keep the scene's camera (fit the throws, and with --fit-tracker-bias the bias field, "
+      "through it)");
   cmd->add_option("--compare", a->compare_dir,
                   "instead of calibrating: shape statistics (apex ratio, gravity per arc, bounce "
                   "line, bounces, duration) of the recorded throws vs a SIMDIR's ground truth");

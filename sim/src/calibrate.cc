@@ -427,6 +427,45 @@ double FitThrow(const std::vector<Obs>& obs, const ModelConstants& c, const Trac
   return rmse;
 }
 
+// The joint fit's camera terms: the prior around the scene's camera, the gauge freedoms held and
+// the focal length's bounds.
+void AddCameraTerms(ceres::Problem* problem, const std::array<double, kCameraParams>& c0,
+                    const CalibrationOptions& o, std::array<double, kCameraParams>* cam) {
+  CameraPrior prior;
+  prior.c0 = c0;
+  prior.sigma = {1,
+                 1,
+                 o.eye_prior_sigma_m,
+                 1,
+                 o.angle_prior_sigma_deg * kDeg,
+                 o.angle_prior_sigma_deg * kDeg,
+                 o.focal_prior_sigma_frac * c0[6],
+                 o.distortion_prior_sigma,
+                 o.distortion_prior_sigma,
+                 o.tangential_prior_sigma,
+                 o.tangential_prior_sigma,
+                 o.principal_point_prior_sigma_px,
+                 o.principal_point_prior_sigma_px};
+  problem->AddResidualBlock(
+      new ceres::AutoDiffCostFunction<CameraPrior, kCameraParams, kCameraParams>(
+          new CameraPrior(prior)),
+      nullptr, cam->data());
+  // x, y and yaw are gauge freedoms of the unbounded table plane
+  std::vector<int> fixed = {0, 1, 3};
+  if (!o.fit_principal_point) fixed.insert(fixed.end(), {9, 10, 11, 12});
+  problem->SetManifold(cam->data(), new ceres::SubsetManifold(kCameraParams, fixed));
+  // a focal length outside its bounds starts the joint fit at the nearest bound (as Ceres
+  // would project it)
+  if (o.focal_min_px > 0) {
+    (*cam)[6] = std::max((*cam)[6], o.focal_min_px);
+    problem->SetParameterLowerBound(cam->data(), 6, o.focal_min_px);
+  }
+  if (o.focal_max_px > 0) {
+    (*cam)[6] = std::min((*cam)[6], o.focal_max_px);
+    problem->SetParameterUpperBound(cam->data(), 6, o.focal_max_px);
+  }
+}
+
 }  // namespace
 
 void CalibrationOptions::Validate() const {
@@ -615,9 +654,11 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
       progress.Advance();
     }
     progress.Finish();
-    if (!options.fit_camera) break;
+    // with the camera held, a free bias field still needs the joint fit (camera constant there)
+    const bool free_bias = bias != nullptr && bias->free;
+    if (!options.fit_camera && !free_bias) break;
 
-    // joint fit: every throw and the camera
+    // joint fit: every throw and the camera (and the bias field)
     ceres::Problem problem;
     for (size_t i = 0; i < n; ++i) {
       ThrowFit& f = result.throws[i];
@@ -642,38 +683,10 @@ CalibrationResult Calibrate(const scene::SceneModel& scene, const std::vector<Tr
     } else {
       problem.SetParameterBlockConstant(&window_s);
     }
-    CameraPrior prior;
-    prior.c0 = result.camera_initial;
-    prior.sigma = {1,
-                   1,
-                   options.eye_prior_sigma_m,
-                   1,
-                   options.angle_prior_sigma_deg * kDeg,
-                   options.angle_prior_sigma_deg * kDeg,
-                   options.focal_prior_sigma_frac * result.camera_initial[6],
-                   options.distortion_prior_sigma,
-                   options.distortion_prior_sigma,
-                   options.tangential_prior_sigma,
-                   options.tangential_prior_sigma,
-                   options.principal_point_prior_sigma_px,
-                   options.principal_point_prior_sigma_px};
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<CameraPrior, kCameraParams, kCameraParams>(
-            new CameraPrior(prior)),
-        nullptr, cam.data());
-    // x, y and yaw are gauge freedoms of the unbounded table plane
-    std::vector<int> fixed = {0, 1, 3};
-    if (!options.fit_principal_point) fixed.insert(fixed.end(), {9, 10, 11, 12});
-    problem.SetManifold(cam.data(), new ceres::SubsetManifold(kCameraParams, fixed));
-    // a focal length outside its bounds starts the joint fit at the nearest bound (as Ceres
-    // would project it)
-    if (options.focal_min_px > 0) {
-      cam[6] = std::max(cam[6], options.focal_min_px);
-      problem.SetParameterLowerBound(cam.data(), 6, options.focal_min_px);
-    }
-    if (options.focal_max_px > 0) {
-      cam[6] = std::min(cam[6], options.focal_max_px);
-      problem.SetParameterUpperBound(cam.data(), 6, options.focal_max_px);
+    if (!options.fit_camera) {
+      problem.SetParameterBlockConstant(cam.data());
+    } else {
+      AddCameraTerms(&problem, result.camera_initial, options, &cam);
     }
     ceres::Solver::Summary summary;
     ceres::Solve(SolverOptions(options.max_iterations, true), &problem, &summary);

@@ -103,6 +103,28 @@ void ExpectError(const std::string& text, std::initializer_list<std::string> nee
   }
 }
 
+// "tracker_bias" is a path like "scene": resolved against the config's folder, kept as written
+// in ToJson (absent when not given), and an empty one is an error naming the field.
+TEST(BenchConfig, TrackerBiasIsAPathResolvedLikeTheScene) {
+  const BenchConfig none =
+      ParseBenchConfig(R"({"name": "x", "scene": "s.json"})", "inline", "/base");
+  EXPECT_TRUE(none.tracker_bias.empty());
+  EXPECT_FALSE(none.ToJson().contains("tracker_bias"));
+  const BenchConfig c = ParseBenchConfig(
+      R"({"name": "x", "scene": "s.json", "tracker_bias": "../fields/b.json"})", "inline", "/base");
+  EXPECT_EQ(c.tracker_bias, std::filesystem::path("/fields/b.json"));
+  EXPECT_EQ(c.ToJson().at("tracker_bias"), "../fields/b.json");
+  try {
+    ParseBenchConfig(R"({"name": "x", "scene": "s.json", "tracker_bias": ""})", "bench/b.json",
+                     "/base");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bench/b.json"), std::string::npos) << m;
+    EXPECT_NE(m.find("/tracker_bias"), std::string::npos) << m;
+  }
+}
+
 TEST(BenchConfig, ErrorsNameFilePathAndExpectation) {
   const std::string head = R"({"name": "x", "scene": "s.json", )";
   // not JSON

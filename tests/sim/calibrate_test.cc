@@ -506,6 +506,60 @@ TEST(Calibrate, RecoversAStaticTrackerBiasFieldAndKeepsTheCamera) {
   EXPECT_THROW(Calibrate(s, biased, names, options), Error);
 }
 
+// With the camera held (--fixed-camera, the scene's camera is the truth's), --fit-tracker-bias
+// still fits the field, through the held camera: the planted field is recovered and the camera
+// is left exactly as the scene has it.
+TEST(Calibrate, FitsTheTrackerBiasFieldThroughAHeldCamera) {
+  const scene::SceneModel s = DefaultScene();
+  const ModelConstants c = ConstantsFromScene(s);
+  const auto cam = CameraParamsFromScene(s.camera);
+  Rng rng(67);
+  std::vector<std::array<double, kThrowParams>> truths;
+  std::vector<std::string> names;
+  std::vector<Eigen::Vector2d> points;
+  for (int i = 0; i < 12; ++i) {
+    truths.push_back(RandomThrow(rng));
+    names.push_back("held_" + std::to_string(i));
+    for (const TrackPoint& p : AnalyticTrack(truths.back(), cam, c, 0.9, 0, rng))
+      points.emplace_back(p.u_px, p.v_px);
+  }
+  CameraModes modes;
+  modes.cx_px = s.camera.cx_px, modes.cy_px = s.camera.cy_px;
+  modes.fx_px = s.camera.fx_px, modes.fy_px = s.camera.fy_px;
+  const PlantedBias planted(modes, points);
+  std::vector<Track> biased;
+  for (const auto& q : truths) {
+    Track t = AnalyticTrack(q, cam, c, 0.9, 0, rng);
+    for (TrackPoint& p : t) {
+      const Eigen::Vector2d b = planted.At(p.u_px, p.v_px);
+      p.u_px += b.x() + 0.3 * rng.Normal();
+      p.v_px += b.y() + 0.3 * rng.Normal();
+    }
+    biased.push_back(t);
+  }
+  CalibrationOptions options;
+  options.quiet = true;
+  options.fit_camera = false;
+  const CalibrationResult plain = Calibrate(s, biased, names, options);
+  options.fit_tracker_bias = true;
+  const CalibrationResult r = Calibrate(s, biased, names, options);
+  ASSERT_TRUE(r.tracker_bias.has_value());
+  double planted_squares = 0, error_squares = 0;
+  int n = 0;
+  for (const Eigen::Vector2d& p : points) {
+    if (p.x() < 12 || p.x() > 291 || p.y() < 12 || p.y() > 227) continue;
+    planted_squares += planted.At(p.x(), p.y()).squaredNorm();
+    error_squares += (r.tracker_bias->At(p.x(), p.y()) - planted.At(p.x(), p.y())).squaredNorm();
+    ++n;
+  }
+  const double planted_rms = std::sqrt(planted_squares / n);
+  ASSERT_GT(planted_rms, 0.4);
+  EXPECT_LT(std::sqrt(error_squares / n), planted_rms / 3) << "planted RMS " << planted_rms;
+  EXPECT_LT(r.median_rmse_px, 0.47);
+  EXPECT_GT(plain.median_rmse_px, r.median_rmse_px + 0.1);
+  for (int k = 0; k < kCameraParams; ++k) EXPECT_EQ(r.camera_fitted[k], cam[k]) << "camera " << k;
+}
+
 // --focal-bounds: throws seen with a focal length of 252 px, fitted from the scene's 240 px
 // with fx bounded to [200, 246] px: the fit ends on the upper bound, not at the truth.
 TEST(Calibrate, FocalBoundsHoldTheJointFit) {

@@ -134,6 +134,12 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
   }
   if (const json* t = top.Get("tracker"))
     c.tracker = ReadOptions<TrackerOptions>(*t, source, "/tracker");
+  if (top.Has("tracker_bias")) {
+    top.String("tracker_bias", {}, &c.tracker_bias_text);
+    if (c.tracker_bias_text.empty())
+      top.BadMessage("/tracker_bias", "empty (the path of a bias field, or leave it out)");
+    c.tracker_bias = Resolve(base_dir, c.tracker_bias_text);
+  }
   {
     Fields f = top.ObjectOrEmpty("windows");
     f.Int("w_in", 2, 1000, &c.windows.w_in);
@@ -342,6 +348,7 @@ json BenchConfig::ToJson() const {
         {"compare_fixed_f_ms", endpoint.compare_fixed_f_ms}}},
   };
   if (!recorded.holdout_text.empty()) out["recorded"]["holdout"] = recorded.holdout_text;
+  if (!tracker_bias_text.empty()) out["tracker_bias"] = tracker_bias_text;
   return out;
 }
 

@@ -19,6 +19,7 @@
 #include "evtraj/study/open_bench.h"
 #include "open_bench_files.h"
 #include "stages.h"
+#include "tracker_bias_apply.h"
 
 namespace evtraj::study {
 
@@ -181,8 +182,10 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
   StageCache cache(options.cache_dir);
   const StageContext context{&config, &cache, options.program_version, options.quiet, 0};
   const StageOutput simulated = SimulateStage(context);
-  const StageOutput tracked = TrackStage(context, simulated);
-  const std::vector<Track> tracks = TracksOf(LoadTracks(tracked, config.dataset.throws));
+  StageOutput tracked = TrackStage(context, simulated);
+  std::vector<TrackedThrow> tracked_throws = LoadTracks(tracked, config.dataset.throws);
+  ApplyTrackerBias(config, &tracked, &tracked_throws);
+  const std::vector<Track> tracks = TracksOf(tracked_throws);
   std::vector<Track> recorded;
   std::string recorded_hash = "none";
   if (config.recorded.enabled) {

@@ -14,6 +14,7 @@
 #include "evtraj/core/util/parallel_for.h"
 #include "evtraj/core/util/progress.h"
 #include "stages.h"
+#include "tracker_bias_apply.h"
 
 namespace evtraj::study {
 
@@ -117,7 +118,9 @@ TrainInputs LoadTrainInputs(const Context& c) {
                " is not complete in ", c.cache.root(), "; run the collect job first");
   TrainInputs in;
   in.tracked = TrackStage(c.stage, SimulateStage(c.stage));
-  in.tracks = TracksOf(LoadTracks(in.tracked, c.config.dataset.throws));
+  std::vector<TrackedThrow> throws = LoadTracks(in.tracked, c.config.dataset.throws);
+  ApplyTrackerBias(c.config, &in.tracked, &throws);
+  in.tracks = TracksOf(throws);
   if (c.config.recorded.enabled) {
     in.recorded = ReadRecordedTrajectories(c.config.recorded.path);
     in.recorded_hash = HashRecordedDir(c.config.recorded.path);

@@ -35,6 +35,7 @@
 #include "report.h"
 #include "sim_to_real.h"
 #include "stages.h"
+#include "tracker_bias_apply.h"
 
 namespace evtraj::study {
 
@@ -367,6 +368,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
     d->tracked = TrackStage(d->context, d->simulated);
     timings["track" + suffix] = d->tracked.compute_seconds;
     d->throws = LoadTracks(d->tracked, config.dataset.throws);
+    ApplyTrackerBias(d->config, &d->tracked, &d->throws);
     d->tracks = TracksOf(d->throws);
     datasets.push_back(
         {{"seed", seed}, {"simulate", d->simulated.summary}, {"track", d->tracked.summary}});

@@ -90,7 +90,8 @@ struct CalibrationOptions {
   // them (e.g. the scene's) starts the joint fit at the nearest bound. Defaults 0, 0.
   double focal_min_px = 0;
   double focal_max_px = 0;
-  // Fit the camera (false: the scene's camera is kept, throws only). Default true.
+  // Fit the camera (false: the scene's camera is kept; the throws, and a fitted tracker bias
+  // field, are fitted through it). Default true.
   bool fit_camera = true;
   // Throws with fewer points are skipped (reported, not fitted). Default 20.
   int min_points = 20;

@@ -206,6 +206,11 @@ struct BenchConfig {
   // The tracker run on the emulated events (JSON "tracker": the fields of TrackerOptions, as
   // `evtraj track`).
   TrackerOptions tracker;
+  // Optional (JSON "tracker_bias", a path like "scene"): a bias field of the recorded tracker
+  // (`evtraj calibrate --fit-tracker-bias` writes it) added to every synthetic tracker point, so
+  // that synthetic tracks carry the recorded tracker's static image-position bias. Empty: none.
+  std::string tracker_bias_text;
+  std::filesystem::path tracker_bias;
   WindowsConfig windows;
   SamplingConfig sampling;
   TrainingConfig training;
