@@ -147,10 +147,6 @@ void AnalyticRenderer::DrawRegion(const scene::SceneSnapshot& snapshot, std::spa
     const float albedo = static_cast<float>(light.exposure * scene_.balls[b].appearance.albedo);
     const float ambient = albedo * static_cast<float>(light.ambient);
     const float directional = albedo * static_cast<float>(light.directional_intensity);
-    const scene::Appearance& look = scene_.balls[b].appearance;
-    // world to the ball's frame, for its pattern
-    const Eigen::Matrix3f to_body =
-        snapshot.balls[b].orientation.toRotationMatrix().cast<float>().transpose();
     const Eigen::Vector3f oc = eye - c;
     const float oc2 = oc.squaredNorm() - r * r;
     const PixelRect part =
@@ -165,8 +161,7 @@ void AnalyticRenderer::DrawRegion(const scene::SceneSnapshot& snapshot, std::spa
         if (t <= 0 || t >= nearest_[i]) continue;
         nearest_[i] = t;
         const Eigen::Vector3f normal = (eye + t * ray_[i] - c) / r;
-        luminance[i] = BallCheckerFactor(look, r, to_body * normal) *
-                       (ambient + directional * std::max(0.f, normal.dot(to_light)));
+        luminance[i] = ambient + directional * std::max(0.f, normal.dot(to_light));
       }
     }
   }

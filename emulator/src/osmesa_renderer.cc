@@ -94,12 +94,6 @@ OsmesaRenderer::OsmesaRenderer(const scene::SceneModel& scene) : scene_(scene) {
                  "OSMesa renderer: lens distortion is not modelled (camera distortion "
                  "must be all zero; use the analytic renderer)");
   }
-  for (size_t b = 0; b < scene.balls.size(); ++b) {
-    EVTRAJ_CHECK(scene.balls[b].appearance.checker_size_m <= 0, "OSMesa renderer: balls[", b,
-                 "].appearance.checker_size_m = ", scene.balls[b].appearance.checker_size_m,
-                 ": a patterned ball is not modelled (balls are uniform here; use the analytic "
-                 "renderer)");
-  }
   const osmesa_module::Api& api = LoadModule();
   std::string error;
   context_ = api.create(&scene_, &error);

@@ -2,7 +2,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <algorithm>
 #include <cmath>
 
 #include "evtraj/scene/scene.h"
@@ -16,23 +15,6 @@ inline double CheckerFactor(const scene::Appearance& a, double u, double v) {
   const long cell = static_cast<long>(std::floor(u / a.checker_size_m)) +
                     static_cast<long>(std::floor(v / a.checker_size_m));
   return (cell & 1) ? a.checker_contrast : 1.0;
-}
-
-// Albedo factor of a ball's checker pattern at `body_normal`, the unit surface normal in the
-// ball's own frame (so the pattern moves and turns with the ball): cells of about
-// checker_size_m of arc along latitude and longitude (an even number around, so the cells meet
-// at the seam), 1 on even cells and checker_contrast on odd ones; 1 everywhere without a pattern.
-inline float BallCheckerFactor(const scene::Appearance& a, double radius_m,
-                               const Eigen::Vector3f& body_normal) {
-  if (a.checker_size_m <= 0) return 1.f;
-  const double arc = a.checker_size_m / radius_m;
-  const double around = 2 * std::max(1.0, std::round(M_PI / arc));
-  const double down = std::max(1.0, std::round(M_PI / arc));
-  const double lon = std::atan2(body_normal.y(), body_normal.x()) + M_PI;               // [0, 2 pi]
-  const double lat = std::asin(std::clamp<double>(body_normal.z(), -1, 1)) + M_PI / 2;  // [0, pi]
-  const long cell = static_cast<long>(std::floor(lon * around / (2 * M_PI))) +
-                    static_cast<long>(std::floor(lat * down / M_PI));
-  return (cell & 1) ? static_cast<float>(a.checker_contrast) : 1.f;
 }
 
 // Normalised undistorted coordinates of a distorted pixel (fixed-point iteration, as OpenCV's

@@ -90,41 +90,6 @@ TEST(AnalyticRendererTest, BallShadowFallsWhereTheLightRayMeetsTheBall) {
   EXPECT_NEAR(At(no_ball, s.camera, under.u_px, under.v_px), 100 * 0.6 * 1.0, 1e-3);
 }
 
-// A patterned ball (appearance.checker_size_m > 0): under ambient light only, every pixel of its
-// disc is one of the two checker levels and both show; turned by one longitude cell about the
-// world's vertical, the pattern moves with the ball and every cell swaps its level.
-TEST(AnalyticRendererTest, APatternedBallShowsItsCellsAndTurnsWithTheBall) {
-  auto s = TableScene();
-  s.lighting.directional_intensity = 0;
-  s.balls[0].appearance.checker_size_m = 0.02;  // 0.667 rad of arc: 10 cells around, 5 down
-  s.balls[0].appearance.checker_contrast = 0.5;
-  AnalyticRenderer r(s);
-  const auto empty = RenderWith(r, BallAt({0, 0, -5}));
-  const Eigen::Vector3d c(0.05, 0.02, 0.85);
-  scene::SceneSnapshot snap = BallAt(c);
-  const auto img = RenderWith(r, snap);
-  snap.balls[0].orientation =
-      Eigen::Quaterniond(Eigen::AngleAxisd(2 * M_PI / 10, Eigen::Vector3d::UnitZ()));
-  const auto turned = RenderWith(r, snap);
-  const float bright = 100 * 0.9f * 0.3f, dark = 0.5f * bright;
-  int disc = 0, n_bright = 0, n_dark = 0, swapped = 0;
-  for (size_t i = 0; i < img.size(); ++i) {
-    if (img[i] == empty[i]) continue;
-    ++disc;
-    const bool is_bright = std::abs(img[i] - bright) < 1e-3f;
-    const bool is_dark = std::abs(img[i] - dark) < 1e-3f;
-    ASSERT_TRUE(is_bright || is_dark) << "pixel " << i << ": " << img[i];
-    n_bright += is_bright, n_dark += is_dark;
-    swapped += std::abs(turned[i] - (is_bright ? dark : bright)) < 1e-3f;
-  }
-  ASSERT_GT(disc, 100);
-  EXPECT_GT(n_bright, disc / 5);
-  EXPECT_GT(n_dark, disc / 5);
-  EXPECT_GT(swapped, 0.97 * disc) << swapped << " of " << disc;
-  // the OSMesa renderer draws balls uniform: a pattern is an error there
-  EXPECT_THROW(OsmesaRenderer{s}, Error);
-}
-
 TEST(OsmesaRendererTest, ProjectionMatrixMapsPixelCentresToWindowCentres) {
   const auto s = TableScene();
   const auto m = OsmesaRenderer::ProjectionMatrix(s.camera, 0.01, 100);

@@ -5,8 +5,7 @@
 //   - surfaces: the floor (plane z = 0), the table (a box), the balls (spheres); the background
 //     (no surface) is 0;
 //   - Lambertian shading: exposure * albedo * (ambient + directional * max(0, n . l)), with the
-//     checker pattern of each Appearance on the floor and the table, and on the balls (cells
-//     of arc in latitude and longitude, turning with the ball; analytic renderer only);
+//     checker pattern of each Appearance on the floor and the table (balls are uniform);
 //   - shadows: a point of the floor or of the table top is in shadow (ambient only) when the ray
 //     from it towards the light meets a ball whose centre is above that plane;
 //   - one sample at each pixel centre (no anti-aliasing), pixel centres at integer image
