@@ -401,6 +401,38 @@ struct PlantedBias {
     }
     alpha = A.colPivHouseholderQr().solve(y);
   }
+  // The camera modes a fit through `cam` removes from its field.
+  static CameraModes ModesOf(const scene::CameraModel& cam) {
+    CameraModes m;
+    m.cx_px = cam.cx_px, m.cy_px = cam.cy_px;
+    m.fx_px = cam.fx_px, m.fy_px = cam.fy_px;
+    return m;
+  }
+  // `t` as the biased tracker sees it: the field plus `noise_px` Gaussian noise per axis; adds
+  // the field's squares and point count to `squares` and `count` when given.
+  Track AddTo(Track t, double noise_px, Rng& rng, double* squares = nullptr,
+              int* count = nullptr) const {
+    for (TrackPoint& p : t) {
+      const Eigen::Vector2d b = At(p.u_px, p.v_px);
+      if (squares) *squares += b.squaredNorm(), ++*count;
+      p.u_px += b.x() + noise_px * rng.Normal();
+      p.v_px += b.y() + noise_px * rng.Normal();
+    }
+    return t;
+  }
+  // RMS over the points 12 px inside the image of `fitted` - this field, or (null) of this field.
+  double RmsInside(const std::vector<Eigen::Vector2d>& points,
+                   const TrackerBiasField* fitted = nullptr) const {
+    double squares = 0;
+    int n = 0;
+    for (const Eigen::Vector2d& p : points) {
+      if (p.x() < 12 || p.x() > 291 || p.y() < 12 || p.y() > 227) continue;
+      const Eigen::Vector2d b = At(p.x(), p.y());
+      squares += (fitted ? Eigen::Vector2d(fitted->At(p.x(), p.y()) - b) : b).squaredNorm();
+      ++n;
+    }
+    return std::sqrt(squares / n);
+  }
 };
 
 // Throws through a camera off the scene's, seen by a tracker with a static bias field, 0.3 px
@@ -427,23 +459,14 @@ TEST(Calibrate, RecoversAStaticTrackerBiasFieldAndKeepsTheCamera) {
     for (const TrackPoint& p : t) points.emplace_back(p.u_px, p.v_px);
   }
   // the fit's modes: the scene camera's frame
-  CameraModes modes;
-  modes.cx_px = s.camera.cx_px, modes.cy_px = s.camera.cy_px;
-  modes.fx_px = s.camera.fx_px, modes.fy_px = s.camera.fy_px;
-  const PlantedBias planted(modes, points);
+  const PlantedBias planted(PlantedBias::ModesOf(s.camera), points);
   std::vector<Track> clean, biased;
   double planted_squares = 0;
   int planted_points = 0;
   for (const auto& q : truths) {
     clean.push_back(AnalyticTrack(q, truth_cam, c, 0.9, 0.3, rng));
-    Track t = AnalyticTrack(q, truth_cam, c, 0.9, 0, rng);
-    for (TrackPoint& p : t) {
-      const Eigen::Vector2d b = planted.At(p.u_px, p.v_px);
-      planted_squares += b.squaredNorm(), ++planted_points;
-      p.u_px += b.x() + 0.3 * rng.Normal();
-      p.v_px += b.y() + 0.3 * rng.Normal();
-    }
-    biased.push_back(t);
+    biased.push_back(planted.AddTo(AnalyticTrack(q, truth_cam, c, 0.9, 0, rng), 0.3, rng,
+                                   &planted_squares, &planted_points));
   }
   const double planted_rms = std::sqrt(planted_squares / planted_points);
   ASSERT_GT(planted_rms, 0.4);
@@ -460,14 +483,7 @@ TEST(Calibrate, RecoversAStaticTrackerBiasFieldAndKeepsTheCamera) {
   EXPECT_FALSE(plain_biased.tracker_bias.has_value());
 
   // the field, at the truth's image points
-  double error_squares = 0;
-  int n = 0;
-  for (const Eigen::Vector2d& p : points) {
-    if (p.x() < 12 || p.x() > 291 || p.y() < 12 || p.y() > 227) continue;
-    error_squares += (r.tracker_bias->At(p.x(), p.y()) - planted.At(p.x(), p.y())).squaredNorm();
-    ++n;
-  }
-  const double error_rms = std::sqrt(error_squares / n);
+  const double error_rms = planted.RmsInside(points, &*r.tracker_bias);
   std::fprintf(
       stderr,
       "planted field RMS %.3f px, fitted %.3f px, error %.3f px; fx %.2f (plain fit of the "
@@ -523,20 +539,10 @@ TEST(Calibrate, FitsTheTrackerBiasFieldThroughAHeldCamera) {
     for (const TrackPoint& p : AnalyticTrack(truths.back(), cam, c, 0.9, 0, rng))
       points.emplace_back(p.u_px, p.v_px);
   }
-  CameraModes modes;
-  modes.cx_px = s.camera.cx_px, modes.cy_px = s.camera.cy_px;
-  modes.fx_px = s.camera.fx_px, modes.fy_px = s.camera.fy_px;
-  const PlantedBias planted(modes, points);
+  const PlantedBias planted(PlantedBias::ModesOf(s.camera), points);
   std::vector<Track> biased;
-  for (const auto& q : truths) {
-    Track t = AnalyticTrack(q, cam, c, 0.9, 0, rng);
-    for (TrackPoint& p : t) {
-      const Eigen::Vector2d b = planted.At(p.u_px, p.v_px);
-      p.u_px += b.x() + 0.3 * rng.Normal();
-      p.v_px += b.y() + 0.3 * rng.Normal();
-    }
-    biased.push_back(t);
-  }
+  for (const auto& q : truths)
+    biased.push_back(planted.AddTo(AnalyticTrack(q, cam, c, 0.9, 0, rng), 0.3, rng));
   CalibrationOptions options;
   options.quiet = true;
   options.fit_camera = false;
@@ -544,17 +550,10 @@ TEST(Calibrate, FitsTheTrackerBiasFieldThroughAHeldCamera) {
   options.fit_tracker_bias = true;
   const CalibrationResult r = Calibrate(s, biased, names, options);
   ASSERT_TRUE(r.tracker_bias.has_value());
-  double planted_squares = 0, error_squares = 0;
-  int n = 0;
-  for (const Eigen::Vector2d& p : points) {
-    if (p.x() < 12 || p.x() > 291 || p.y() < 12 || p.y() > 227) continue;
-    planted_squares += planted.At(p.x(), p.y()).squaredNorm();
-    error_squares += (r.tracker_bias->At(p.x(), p.y()) - planted.At(p.x(), p.y())).squaredNorm();
-    ++n;
-  }
-  const double planted_rms = std::sqrt(planted_squares / n);
+  const double planted_rms = planted.RmsInside(points);
   ASSERT_GT(planted_rms, 0.4);
-  EXPECT_LT(std::sqrt(error_squares / n), planted_rms / 3) << "planted RMS " << planted_rms;
+  EXPECT_LT(planted.RmsInside(points, &*r.tracker_bias), planted_rms / 3)
+      << "planted RMS " << planted_rms;
   EXPECT_LT(r.median_rmse_px, 0.47);
   EXPECT_GT(plain.median_rmse_px, r.median_rmse_px + 0.1);
   for (int k = 0; k < kCameraParams; ++k) EXPECT_EQ(r.camera_fitted[k], cam[k]) << "camera " << k;

@@ -183,9 +183,7 @@ json ExportRun(const BenchConfig& config_in, const ExportOptions& options) {
   const StageContext context{&config, &cache, options.program_version, options.quiet, 0};
   const StageOutput simulated = SimulateStage(context);
   StageOutput tracked = TrackStage(context, simulated);
-  std::vector<TrackedThrow> tracked_throws = LoadTracks(tracked, config.dataset.throws);
-  ApplyTrackerBias(config, &tracked, &tracked_throws);
-  const std::vector<Track> tracks = TracksOf(tracked_throws);
+  const std::vector<Track> tracks = TracksOf(LoadStudyTracks(config, &tracked));
   std::vector<Track> recorded;
   std::string recorded_hash = "none";
   if (config.recorded.enabled) {

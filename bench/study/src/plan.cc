@@ -118,9 +118,7 @@ TrainInputs LoadTrainInputs(const Context& c) {
                " is not complete in ", c.cache.root(), "; run the collect job first");
   TrainInputs in;
   in.tracked = TrackStage(c.stage, SimulateStage(c.stage));
-  std::vector<TrackedThrow> throws = LoadTracks(in.tracked, c.config.dataset.throws);
-  ApplyTrackerBias(c.config, &in.tracked, &throws);
-  in.tracks = TracksOf(throws);
+  in.tracks = TracksOf(LoadStudyTracks(c.config, &in.tracked));
   if (c.config.recorded.enabled) {
     in.recorded = ReadRecordedTrajectories(c.config.recorded.path);
     in.recorded_hash = HashRecordedDir(c.config.recorded.path);

@@ -367,8 +367,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
     timings["simulate" + suffix] = d->simulated.compute_seconds;
     d->tracked = TrackStage(d->context, d->simulated);
     timings["track" + suffix] = d->tracked.compute_seconds;
-    d->throws = LoadTracks(d->tracked, config.dataset.throws);
-    ApplyTrackerBias(d->config, &d->tracked, &d->throws);
+    d->throws = LoadStudyTracks(d->config, &d->tracked);
     d->tracks = TracksOf(d->throws);
     datasets.push_back(
         {{"seed", seed}, {"simulate", d->simulated.summary}, {"track", d->tracked.summary}});

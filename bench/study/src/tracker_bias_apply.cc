@@ -25,4 +25,10 @@ void ApplyTrackerBias(const BenchConfig& config, StageOutput* tracked,
                        {{"field", json(coefficients)}}, {"calib", "stage_tracker_bias"});
 }
 
+std::vector<TrackedThrow> LoadStudyTracks(const BenchConfig& config, StageOutput* tracked) {
+  std::vector<TrackedThrow> throws = LoadTracks(*tracked, config.dataset.throws);
+  ApplyTrackerBias(config, tracked, &throws);
+  return throws;
+}
+
 }  // namespace evtraj::study

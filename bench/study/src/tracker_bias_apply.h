@@ -17,4 +17,8 @@ namespace evtraj::study {
 void ApplyTrackerBias(const BenchConfig& config, StageOutput* tracked,
                       std::vector<TrackedThrow>* throws);
 
+// The track stage's throws as the study uses them: LoadTracks, then ApplyTrackerBias (so
+// `tracked` gets the throws' key). Every reader of the tracks for training goes through this.
+std::vector<TrackedThrow> LoadStudyTracks(const BenchConfig& config, StageOutput* tracked);
+
 }  // namespace evtraj::study
