@@ -4,22 +4,16 @@
 
 #include <filesystem>
 
+#include "event_file_test_util.h"
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
 
 namespace evtraj {
 namespace {
 
-std::filesystem::path TempDir() {
-  auto dir =
-      std::filesystem::temp_directory_path() /
-      ("evtraj_track_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
-  std::filesystem::create_directories(dir);
-  return dir;
-}
-
 TEST(Track, WriteReadRoundTrip) {
-  const auto path = TempDir() / "t.csv";
+  const testing::ScratchDir dir;
+  const auto path = dir / "t.csv";
   Track track = {{0, 1.5, 2.25}, {1000, 3.125, -4.0}, {2000, 303.0, 239.5}};
   WriteTrack(path, track);
   const Track back = ReadTrack(path);
@@ -32,7 +26,8 @@ TEST(Track, WriteReadRoundTrip) {
 }
 
 TEST(Track, SelectsBallAndInView) {
-  const auto path = TempDir() / "balls.csv";
+  const testing::ScratchDir dir;
+  const auto path = dir / "balls.csv";
   WriteFileAtomic(
       path, "t_us,ball,u_px,v_px,in_view\n0,0,1,1,1\n0,1,9,9,1\n1000,0,2,2,0\n2000,0,3,3,1\n");
   EXPECT_EQ(ReadTrack(path, 0).size(), 3u);
@@ -41,7 +36,7 @@ TEST(Track, SelectsBallAndInView) {
 }
 
 TEST(Track, ErrorsNameFileLineAndColumn) {
-  const auto dir = TempDir();
+  const testing::ScratchDir dir;
   WriteFileAtomic(dir / "bad_number.csv", "t_us,u_px,v_px\n0,1,1\n1000,abc,2\n");
   try {
     ReadTrack(dir / "bad_number.csv");

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "../shared_data.h"
 #include "evtraj/core/util/atomic_file.h"
@@ -18,12 +19,25 @@ namespace fs = std::filesystem;
 
 constexpr int64_t kCount = 12;
 
+// The folders FreshDir made, removed when the process ends unless a test failed (then they are
+// kept to be looked at).
+struct MadeDirs {
+  std::vector<fs::path> paths;
+  ~MadeDirs() {
+    if (::testing::UnitTest::GetInstance()->Failed()) return;
+    std::error_code ignored;
+    for (const fs::path& p : paths) fs::remove_all(p, ignored);
+  }
+};
+
 fs::path FreshDir(const std::string& name) {
   // Per process: ctest runs each test case in its own process, in parallel, and every one of
   // them makes its own reference run in SetUpTestSuite.
   const fs::path dir =
       fs::path(::testing::TempDir()) / ("dataset_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
+  static MadeDirs made;
+  made.paths.push_back(dir);
   return dir;
 }
 
