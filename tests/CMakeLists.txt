@@ -129,7 +129,14 @@ set_tests_properties(bench_ci_regression PROPERTIES LABELS "bench;ci" TIMEOUT 18
 add_test(NAME slurm_ci_study
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_study_test.sh $<TARGET_FILE:evtraj>
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(slurm_ci_study PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77 TIMEOUT 2400)
+# Two ci studies (local and through Slurm): ≈ 3 min in the release build, ≈ 25 min each under
+# the sanitizers.
+set(slurm_timeout 2400)
+if(EVTRAJ_SANITIZE)
+  set(slurm_timeout 7200)
+endif()
+set_tests_properties(slurm_ci_study PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77
+                                               TIMEOUT ${slurm_timeout})
 
 # The bad-input catalogue (tests/data/bad_inputs/catalogue.txt) through the evtraj program.
 evtraj_test(bench/bad_input LIBS evtraj::core)
