@@ -129,7 +129,7 @@ set_tests_properties(bench_ci_regression PROPERTIES LABELS "bench;ci" TIMEOUT 18
 add_test(NAME slurm_ci_study
   COMMAND bash ${PROJECT_SOURCE_DIR}/tests/slurm/slurm_study_test.sh $<TARGET_FILE:evtraj>
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-# Two ci studies (local and through Slurm): ≈ 3 min in the release build, ≈ 25 min each under
+# Two ci studies (local and through Slurm): ≈ 3 min in the release build, ≥ 25 min each under
 # the sanitizers.
 set(slurm_timeout 2400)
 if(EVTRAJ_SANITIZE)
