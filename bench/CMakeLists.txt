@@ -63,6 +63,7 @@ add_library(evtraj_study
   study/src/code_hash.cc
   study/src/config.cc
   study/src/options_json.cc
+  study/src/recorded_lists.cc
   ${CMAKE_CURRENT_BINARY_DIR}/code_hash_table.cc
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cc
 )

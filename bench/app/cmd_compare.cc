@@ -19,7 +19,7 @@ namespace {
 
 struct CompareArgs {
   std::vector<std::filesystem::path> a;
-  std::filesystem::path b;
+  std::vector<std::filesystem::path> b;
   std::string a_row, b_row;
   std::vector<std::filesystem::path> only;
   std::filesystem::path recorded;
@@ -43,11 +43,15 @@ void RunCompare(const CompareArgs& a) {
                "compare: ", a.a.size(), " --a files need ",
                a.a.size() > 1 ? "one --only list each" : "at most one --only list", " (got ",
                a.only.size(), ")");
-  std::vector<nlohmann::json> scores;
+  EVTRAJ_CHECK(a.b.size() == 1 || a.b.size() == a.a.size(), "compare: ", a.b.size(),
+               " --b files for ", a.a.size(),
+               " --a files; expected one, or one per --a (each "
+               "joined on its --only list, as A)");
+  std::vector<nlohmann::json> scores, b_scores;
   for (const auto& path : a.a) scores.push_back(study::ScoreAt(path, a.a_row));
-  const nlohmann::json sb = study::ScoreAt(a.b, a.b_row);
+  for (const auto& path : a.b) b_scores.push_back(study::ScoreAt(path, a.b_row));
   // the joined A holds the listed throws only, so the comparison needs no list of its own
-  nlohmann::json sa = scores[0];
+  nlohmann::json sa = scores[0], sb = b_scores[0];
   if (!a.only.empty()) {
     EVTRAJ_CHECK(!a.recorded.empty(),
                  "compare: --only needs --recorded DIR, the folder the studies read (its sorted "
@@ -57,6 +61,8 @@ void RunCompare(const CompareArgs& a) {
     std::vector<std::vector<int32_t>> lists;
     for (const auto& list : a.only) lists.push_back(study::ListedThrows(list, names));
     sa = study::JoinScores(scores, lists);
+    // one B per block too: e.g. each block's recorded-only model trained without that block
+    if (b_scores.size() > 1) sb = study::JoinScores(b_scores, lists);
   }
   std::string an = RowName(a.a_row), bn = RowName(a.b_row);
   if (an == bn) an += " (A)", bn += " (B)";
@@ -98,7 +104,10 @@ void AddCompareCommand(CLI::App& app) {
                   "JSON pointer to A's score, e.g. /runs/spatial_D2_in20_out45/recorded/lstm "
                   "(required)")
       ->required();
-  cmd->add_option("--b", a->b, "results.json of predictor B (required)")->required();
+  cmd->add_option("--b", a->b,
+                  "results.json of predictor B (required); one per --a joins B on the same --only "
+                  "lists (e.g. each block's own recorded-only model)")
+      ->required();
   cmd->add_option("--b-row", a->b_row,
                   "JSON pointer to B's score, e.g. /sim_to_real/"
                   "trained_on_recorded (required)")

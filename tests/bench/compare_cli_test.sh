@@ -26,6 +26,19 @@ score "40, 40, 40, 40" > "$dir/b.json"
 grep -q "| 4 | row (A) 2.24 px | row (B) 2.00 px | 1.12 |" "$dir/table.md" || {
   cat "$dir/table.md"; exit 1; }
 grep -q '"a_better": 2' "$dir/c.json"
+# one B per block, joined on the same lists: B1 holds the first block at 2 px (and a stray
+# 10 px on throw 3), B2 the second at 4 px: B pooled sqrt((4 + 4 + 16 + 16) / 4) = sqrt(10)
+score "40, 40, 1000, 1000" > "$dir/b1.json"
+score "160, 160, 160, 160" > "$dir/b2.json"
+"$evtraj" compare --recorded "$dir/recorded" --a "$dir/a1.json" --only "$dir/first.txt" \
+  --a "$dir/a2.json" --only "$dir/second.txt" --a-row /row --b "$dir/b1.json" \
+  --b "$dir/b2.json" --b-row /row > "$dir/table.md"
+grep -q "| 4 | row (A) 2.24 px | row (B) 3.16 px | 0.71 |" "$dir/table.md" || {
+  cat "$dir/table.md"; exit 1; }
+if "$evtraj" compare --recorded "$dir/recorded" --a "$dir/a1.json" --only "$dir/first.txt" \
+  --a "$dir/a2.json" --only "$dir/second.txt" --a-row /row --b "$dir/b1.json" \
+  --b "$dir/b2.json" --b "$dir/b.json" --b-row /row 2> "$dir/err"; then exit 1; fi
+grep -q "3 --b files for 2 --a files" "$dir/err"
 # bad input: a pointer with no score, a missing file, a list without --recorded
 if "$evtraj" compare --a "$dir/a1.json" --a-row /nothing --b "$dir/b.json" --b-row /row \
   2> "$dir/err"; then exit 1; fi

@@ -169,6 +169,16 @@ TEST(BenchConfig, ErrorsNameFilePathAndExpectation) {
   ExpectError(head + R"("recorded": {"enabled": true, "path": ")" + kBench.string() +
                   R"(", "holdout": "/no/such/list.txt"}})",
               {"/recorded/holdout", "/no/such/list.txt", "one per line"});
+  ExpectError(head + R"("recorded": {"enabled": true, "path": ")" + kBench.string() +
+                  R"(", "fold_lists": ["/no/such/a.txt", "/no/such/b.txt"]}})",
+              {"/recorded/fold_lists/0", "/no/such/a.txt", "one per line"});
+  ExpectError(head + R"("recorded": {"fold_lists": ["a.txt"]}})",
+              {"/recorded/fold_lists", "at least 2"});
+  ExpectError(head + R"("recorded": {"fold_lists": ["a.txt", 3]}})", {"/recorded/fold_lists/1"});
+  ExpectError(head + R"("recorded": {"folds": 5, "fold_lists": ["a.txt", "b.txt"]}})",
+              {"/recorded/folds", "number of fold_lists (2)"});
+  ExpectError(head + R"("recorded": {"folds": 3, "only_folds": [3]}})",
+              {"/recorded/only_folds/0", "[0, 2]"});
   ExpectError(head + R"("recorded": {"finetune": {"learning_rates": [0.01, 0]}}})",
               {"/recorded/finetune/learning_rates/1", "(0, 1]"});
   ExpectError(head + R"("recorded": {"finetune": {"learning_rates": []}}})",

@@ -7,10 +7,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "../shared_data.h"
 #include "evtraj/core/util/atomic_file.h"
+#include "evtraj/core/util/error.h"
 #include "evtraj/study/cache.h"
 #include "evtraj/study/config.h"
 
@@ -218,6 +220,28 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EXPECT_EQ(p["sim_to_real"]["ensemble_trained_on_recorded"]["spatial_rmse_px"],
             p["sim_to_real"]["trained_on_recorded"]["spatial_rmse_px"]);
   EXPECT_FALSE(r["sim_to_real"].contains("ensemble_trained_on_recorded"));  // off by default
+  // The pause-pretrained models alone are a synthetic-only row: one model per seed, the same on
+  // every fold (no recorded throw trained it), scored on each fold's test throws, and again on
+  // every recorded throw in the main run; a different model from the pause-free one.
+  const json& with_pauses = p["sim_to_real"]["trained_on_synthetic_with_pauses"];
+  EXPECT_TRUE(finite_positive(with_pauses));
+  EXPECT_EQ(with_pauses["evaluations"], p["sim_to_real"]["folds"].size());
+  EXPECT_GE(with_pauses["per_throw"]["spatial"]["ids"].size(), 68u);
+  const json& main_recorded = p["runs"][p["main_run"].get<std::string>()]["recorded"];
+  EXPECT_TRUE(finite_positive(main_recorded["lstm_tracker_pauses"]));
+  EXPECT_NE(main_recorded["lstm_tracker_pauses"]["spatial_rmse_px"],
+            main_recorded["lstm"]["spatial_rmse_px"]);
+  EXPECT_FALSE(
+      r["runs"][r["main_run"].get<std::string>()]["recorded"].contains("lstm_tracker_pauses"));
+  bool compared = false;
+  for (const json& c : p["comparisons"])
+    compared |= c["name"] ==
+                "recorded (k-fold): trained_on_synthetic_with_pauses vs "
+                "trained_on_synthetic";
+  EXPECT_TRUE(compared);
+  EXPECT_NE(
+      ReadFile(options.results_dir / "report.md").find("trained on synthetic with tracker pauses"),
+      std::string::npos);
 
   // With two training seeds every LSTM row is trained once per seed and fold, the baselines
   // once per fold; the first seed's figures are the one-seed study's (its stages reused), the
@@ -228,7 +252,8 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   const size_t folds = g2["folds"].size();
   for (const char* row :
        {"trained_on_recorded", "trained_on_synthetic", "trained_on_synthetic_plus_recorded",
-        "pretrained_synthetic_finetuned_recorded", "pause_pretrained_finetuned"})
+        "pretrained_synthetic_finetuned_recorded", "pause_pretrained_finetuned",
+        "trained_on_synthetic_with_pauses"})
     EXPECT_EQ(g2[row]["evaluations"], 2 * folds) << row;
   for (const char* row : {"ballistic", "ensemble_trained_on_recorded"})
     EXPECT_EQ(g2[row]["evaluations"], folds) << row;
@@ -244,6 +269,69 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   for (const auto& [label, run] : two["recorded_fig5a"].items()) {
     EXPECT_EQ(run["test"]["lstm"]["evaluations"], 2 * folds) << label;
     EXPECT_EQ(run["test"]["ballistic"]["evaluations"], folds) << label;
+  }
+  fs::remove_all(root);
+}
+
+TEST(Study, GivenRecordedFoldsTestEachListAloneAndOnlyFoldsRunsOne) {
+  EVTRAJ_REQUIRE_SHARED("recorded/trajectories");
+  const fs::path root =
+      fs::temp_directory_path() / ("evtraj_study_folds_" + std::to_string(getpid()));
+  const StudyOptions options = ScratchOptions(root);
+  fs::create_directories(root);
+  // two "sessions": the first 40 recorded throws and the last 30
+  std::string first, second;
+  for (int i = 1; i <= 70; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "real_traj_%05d.txt\n", i);
+    (i <= 40 ? first : second) += name;
+  }
+  WriteFileAtomic(root / "first.txt", first);
+  WriteFileAtomic(root / "second.txt", second);
+  // the recorded section as JSON text (json, not string concatenation: GCC 12's -Wrestrict)
+  auto recorded = [&](const char* a, const char* b, const json& only_folds) {
+    json r = {{"enabled", true},
+              {"path", (testing::SharedDir() / "recorded/trajectories").string()},
+              {"fold_lists", {(root / a).string(), (root / b).string()}}};
+    if (!only_folds.is_null()) r["only_folds"] = only_folds;
+    return r.dump();
+  };
+  const json r = RunStudy(
+      ParseBenchConfig(TinyConfig(2, recorded("first.txt", "second.txt", json::array({1}))),
+                       "tiny.json", root),
+      options);
+  // one fold ran: the second list's throws, tested by models that never saw them
+  const json& gap = r["sim_to_real"];
+  ASSERT_EQ(gap["folds"].size(), 1u);
+  EXPECT_EQ(gap["folds"][0]["fold"], 1);
+  std::vector<int> tested;
+  for (const json& t : gap["folds"][0]["test_throws"]) tested.push_back(t.get<int>());
+  ASSERT_EQ(tested.size(), 30u);
+  for (int i = 0; i < 30; ++i) EXPECT_EQ(tested[size_t(i)], 40 + i);
+  for (const char* row : {"trained_on_recorded", "trained_on_synthetic"}) {
+    EXPECT_EQ(gap[row]["evaluations"], 1) << row;
+    for (const json& id : gap[row]["per_throw"]["spatial"]["ids"]) EXPECT_GE(id.get<int>(), 40);
+  }
+  for (const auto& [label, run] : r["recorded_fig5a"].items())
+    EXPECT_EQ(run["test"]["lstm"]["evaluations"], 1) << label;
+  // a throw in two lists, or in none, is refused when the config is read
+  WriteFileAtomic(root / "overlap.txt", "real_traj_00040.txt\n" + second);
+  try {
+    ParseBenchConfig(TinyConfig(2, recorded("first.txt", "overlap.txt", nullptr)), "tiny.json",
+                     root);
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("real_traj_00040"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("overlap.txt"), std::string::npos) << e.what();
+  }
+  WriteFileAtomic(root / "short.txt", "real_traj_00041.txt\n");
+  try {
+    ParseBenchConfig(TinyConfig(2, recorded("first.txt", "short.txt", nullptr)), "tiny.json", root);
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("real_traj_00042"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("none of the 2 fold lists"), std::string::npos)
+        << e.what();
   }
   fs::remove_all(root);
 }

@@ -514,6 +514,44 @@ TEST(KFold, PartitionsEveryFoldAndTestsEachThrowOnce) {
   EXPECT_THROW(KFoldThrows(4, o), Error);
 }
 
+TEST(KFold, GivenFoldsTestEachGroupAloneAndDrawValidationFromTheOthers) {
+  // sessions of unequal size, in file order: fold f tests exactly session f's throws
+  std::vector<int32_t> session;
+  for (int32_t s = 0; s < 4; ++s)
+    for (int32_t i = 0; i < 6 + 3 * s; ++i) session.push_back(s);
+  KFoldOptions o;
+  o.folds = 4;
+  o.validation_fraction = 0.1;
+  o.seed = 3;
+  const std::vector<Split> folds = FoldsOf(session, o);
+  ASSERT_EQ(folds.size(), 4u);
+  for (size_t f = 0; f < 4; ++f) {
+    std::vector<int32_t> expected;
+    for (size_t i = 0; i < session.size(); ++i)
+      if (session[i] == int32_t(f)) expected.push_back(int32_t(i));
+    EXPECT_EQ(folds[f].test, expected) << f;
+    EXPECT_EQ(folds[f].validation.size(), 4u);  // round(42 · 0.1)
+    for (int32_t i : folds[f].validation) EXPECT_NE(session[size_t(i)], int32_t(f));
+    EXPECT_EQ(folds[f].train.size() + folds[f].validation.size() + folds[f].test.size(),
+              session.size());
+  }
+  // the shuffled k-fold is this with its own dealing: same splits from the same assignment
+  const std::vector<Split> shuffled = KFoldThrows(42, o);
+  std::vector<int32_t> dealt(42);
+  for (size_t f = 0; f < 4; ++f)
+    for (int32_t i : shuffled[f].test) dealt[size_t(i)] = int32_t(f);
+  const std::vector<Split> again = FoldsOf(dealt, o);
+  for (size_t f = 0; f < 4; ++f) {
+    EXPECT_EQ(again[f].validation, shuffled[f].validation);
+    EXPECT_EQ(again[f].train, shuffled[f].train);
+  }
+  session[5] = 4;  // outside 0..folds-1
+  EXPECT_THROW(FoldsOf(session, o), Error);
+  session[5] = 0;
+  o.folds = 5;  // fold 4 would be empty
+  EXPECT_THROW(FoldsOf(session, o), Error);
+}
+
 TEST(KFold, AThrowAndItsFlipShareTheirPartInEveryFold) {
   std::vector<Track> throws;
   for (int k = 0; k < 10; ++k) throws.push_back(Bouncing(0.8 + 0.05 * k, 10'000, 10.0 + k));

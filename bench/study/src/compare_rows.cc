@@ -13,25 +13,6 @@ namespace evtraj::study {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-std::vector<int32_t> ListedThrows(const fs::path& list, const std::vector<std::string>& names) {
-  std::ifstream in(list);
-  EVTRAJ_CHECK(in, list.string(), ": cannot read the list of recorded throws");
-  std::vector<int32_t> out;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (const size_t hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    const size_t b = line.find_first_not_of(" \t\r"), e = line.find_last_not_of(" \t\r");
-    if (b == std::string::npos) continue;
-    const std::string stem = fs::path(line.substr(b, e - b + 1)).stem().string();
-    const auto it = std::find(names.begin(), names.end(), stem);
-    EVTRAJ_CHECK(it != names.end(), list.string(), ":", number, ": '", stem,
-                 "' is not one of the recorded trajectories");
-    out.push_back(static_cast<int32_t>(it - names.begin()));
-  }
-  EVTRAJ_CHECK(!out.empty(), list.string(), ": no trajectory listed");
-  return out;
-}
-
 json ScoreAt(const fs::path& path, const std::string& pointer) {
   std::ifstream in(path);
   EVTRAJ_CHECK(in, path.string(), ": cannot read the results file");

@@ -1,15 +1,18 @@
 #include "evtraj/study/config.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <limits>
 #include <set>
 #include <sstream>
 
+#include "evtraj/core/track/recorded.h"
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
 #include "evtraj/core/util/json_fields.h"
 #include "evtraj/study/options_json.h"
+#include "evtraj/study/recorded_lists.h"
 
 namespace evtraj::study {
 
@@ -192,6 +195,21 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
     f.String("path", {}, &c.recorded.path_text);
     f.String("holdout", {}, &c.recorded.holdout_text);
     f.Int("folds", 2, 70, &c.recorded.folds);
+    if (const json* lists = f.Get("fold_lists")) {
+      if (!lists->is_array() || lists->size() < 2)
+        f.Bad(f.PathOf("fold_lists"), *lists, "an array of at least 2 list files, one per fold");
+      for (size_t k = 0; k < lists->size(); ++k) {
+        const json& v = (*lists)[k];
+        if (!v.is_string() || v.get<std::string>().empty())
+          f.Bad(f.PathOf("fold_lists") + "/" + std::to_string(k), v, "a list file's path");
+        c.recorded.fold_lists_text.push_back(v.get<std::string>());
+      }
+      if (f.Has("folds") && c.recorded.folds != static_cast<int>(lists->size()))
+        f.BadMessage(f.PathOf("folds"), "folds must be the number of fold_lists (" +
+                                            std::to_string(lists->size()) + ") or absent");
+      c.recorded.folds = static_cast<int>(lists->size());
+    }
+    f.Ints("only_folds", 0, c.recorded.folds - 1, &c.recorded.only_folds);
     f.Bool("cross_validation", &c.recorded.cross_validation);
     f.Number("validation_fraction", Interval{0, 0.5, false}, &c.recorded.validation_fraction);
     {
@@ -226,6 +244,20 @@ BenchConfig ParseBenchConfig(const std::string& text, const std::string& source,
         f.BadMessage(f.PathOf("holdout"), c.recorded.holdout.string() +
                                               " is not a file; expected a list of recorded file "
                                               "names, one per line");
+    }
+    for (size_t k = 0; k < c.recorded.fold_lists_text.size(); ++k) {
+      c.recorded.fold_lists.push_back(Resolve(base_dir, c.recorded.fold_lists_text[k]));
+      if (c.recorded.enabled && !fs::is_regular_file(c.recorded.fold_lists.back()))
+        f.BadMessage(f.PathOf("fold_lists") + "/" + std::to_string(k),
+                     c.recorded.fold_lists.back().string() +
+                         " is not a file; expected a list of recorded file names, one per line");
+    }
+    // resolved here, so every consumer of the config (study, plan tasks, export) has the same
+    // folds and a bad list fails before any work
+    if (c.recorded.enabled && !c.recorded.fold_lists.empty()) {
+      std::vector<std::string> names;
+      ReadRecordedTrajectories(c.recorded.path, &names);
+      c.recorded.fold_of_throw = FoldOfThrows(c.recorded.fold_lists, names);
     }
     f.Finish();
   }
@@ -267,6 +299,11 @@ BenchConfig BenchConfig::ForDatasetSeed(uint64_t seed) const {
   c.dataset.seed = seed;
   c.dataset.seeds.clear();
   return c;
+}
+
+bool RecordedConfig::RunsFold(int k) const {
+  return only_folds.empty() ||
+         std::find(only_folds.begin(), only_folds.end(), k) != only_folds.end();
 }
 
 std::vector<uint64_t> BenchConfig::RunSeeds(bool window_sweep_only) const {
@@ -348,6 +385,8 @@ json BenchConfig::ToJson() const {
         {"compare_fixed_f_ms", endpoint.compare_fixed_f_ms}}},
   };
   if (!recorded.holdout_text.empty()) out["recorded"]["holdout"] = recorded.holdout_text;
+  if (!recorded.fold_lists_text.empty()) out["recorded"]["fold_lists"] = recorded.fold_lists_text;
+  if (!recorded.only_folds.empty()) out["recorded"]["only_folds"] = recorded.only_folds;
   if (!tracker_bias_text.empty()) out["tracker_bias"] = tracker_bias_text;
   return out;
 }

@@ -412,6 +412,7 @@ json EndPointStudy(const StageContext& context, const StageOutput& tracked,
   const std::vector<Track> recorded = ReadRecordedTrajectories(c.recorded.path);
   std::vector<json> folds = {PeerScores(c.recorded.path)};
   for (int k = 0; k < static_cast<int>(main.recorded_folds.size()); ++k) {
+    if (!c.recorded.RunsFold(k)) continue;
     // the fold's recorded seq2seq model (computed, or reused, by the sim-to-real section)
     const StageOutput rec = RecordedStage(context, synthetic_run, recorded_hash, main, k);
     const StageOutput f = RecordedFoldStage(context, syn, rec, synthetic_run, throws, recorded_hash,

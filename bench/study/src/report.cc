@@ -474,6 +474,11 @@ void MainRunMarkdown(const BenchConfig& config, const StudyResults& results,
   if (!main_run.recorded.empty())
     md << "| recorded (all 70, model trained on synthetic) |" << ErrorCells(main_run, "recorded")
        << "\n";
+  if (const ScoreResult* paused = main_run.Score("recorded", "lstm_tracker_pauses")) {
+    md << "| recorded (all 70, model trained on synthetic with tracker pauses) | "
+       << Cell(paused, "spatial_rmse_px") << " / " << Cell(paused, "temporal_rmse_ms")
+       << " | | |\n";
+  }
   md << "\n![fig3](fig3_trajectory.png)\n\n";
   // where the error comes from: per window type (first seed's test split)
   const ScoreResult* lstm = main_run.Score("test", "lstm");
@@ -566,6 +571,7 @@ void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
     const std::pair<const char*, const char*> models[] = {
         {"trained_on_recorded", "trained on recorded"},
         {"trained_on_synthetic", "trained on synthetic"},
+        {"trained_on_synthetic_with_pauses", "trained on synthetic with tracker pauses"},
         {"trained_on_synthetic_plus_recorded", "trained on synthetic + recorded"},
         {"pretrained_synthetic_finetuned_recorded", "synthetic pretrain → recorded fine-tune"},
         {"pause_pretrained_finetuned",

@@ -127,7 +127,12 @@ RunWindows SampleAndWindow(const BenchConfig& c, const std::vector<Track>& track
       }
     }
     w.recorded_all = MakeWindows(flat, d.windows, ids);
-    for (const Split& fold : KFoldThrows(recorded.size(), RecordedFolds(c))) {
+    // the folds given (recorded.fold_lists, resolved by the study) or the seeded shuffle
+    const KFoldOptions folds = RecordedFolds(c);
+    const std::vector<Split> splits = c.recorded.fold_of_throw.empty()
+                                          ? KFoldThrows(recorded.size(), folds)
+                                          : FoldsOf(c.recorded.fold_of_throw, folds);
+    for (const Split& fold : splits) {
       // a fold whose training throws give no window (windows longer than the recorded
       // trajectories) stays empty: its stages report it as skipped
       try {
@@ -165,14 +170,17 @@ json RunInputsJson(const std::string& tracks_hash, const std::string& recorded_h
 
 json RunOptionsJson(const BenchConfig& c, const RunSpec& run) {
   const KFoldOptions folds = RecordedFolds(c);
-  return {{"sampler", ToSampler(c, run)},
-          {"max_gap_ms", c.sampling.max_gap_ms},
-          {"synthetic_dataset", SyntheticDataset(c, run)},
-          {"recorded_dataset", RecordedDataset(c, run)},
-          {"recorded_folds",
-           {{"folds", folds.folds},
-            {"validation_fraction", folds.validation_fraction},
-            {"seed", folds.seed}}}};
+  json out = {{"sampler", ToSampler(c, run)},
+              {"max_gap_ms", c.sampling.max_gap_ms},
+              {"synthetic_dataset", SyntheticDataset(c, run)},
+              {"recorded_dataset", RecordedDataset(c, run)},
+              {"recorded_folds",
+               {{"folds", folds.folds},
+                {"validation_fraction", folds.validation_fraction},
+                {"seed", folds.seed}}}};
+  // given folds change every fold's split (the shuffle's keys stay as they were)
+  if (!c.recorded.fold_of_throw.empty()) out["recorded_folds"]["given"] = c.recorded.fold_of_throw;
+  return out;
 }
 
 RunSpec MainRun(const BenchConfig& c) {

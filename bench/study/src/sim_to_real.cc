@@ -65,6 +65,7 @@ json SimToReal(const StageContext& context, const std::vector<StageOutput>& synt
   std::map<std::string, std::vector<json>> by_model;  // model -> per (seed, fold)
   json per_fold = json::array();
   for (int k = 0; k < static_cast<int>(main.recorded_folds.size()); ++k) {
+    if (!config.recorded.RunsFold(k)) continue;
     json brief = {{"fold", k}};
     std::map<std::string, std::vector<double>> fold_rmse;  // model -> per seed
     json rates = json::array();
@@ -112,47 +113,74 @@ json SimToReal(const StageContext& context, const std::vector<StageOutput>& synt
   return gap;
 }
 
-void AddPauseRows(const StageContext& context, const StageOutput& tracked,
+std::vector<StageOutput> PausePretrained(const StageContext& context, const StageOutput& tracked,
+                                         const std::string& recorded_hash, const RunWindows& main,
+                                         json* timings) {
+  const BenchConfig& c = *context.config;
+  std::vector<StageOutput> out;
+  if (PausesOf(c).per_throw <= 0 || main.recorded_all.size() == 0) return out;
+  for (uint64_t seed : c.training.AllSeeds()) {
+    out.push_back(PausePretrainStage(context, tracked, recorded_hash, main, seed));
+    (*timings)["pause_pretrain/seed" + std::to_string(seed)] = out.back().compute_seconds;
+  }
+  return out;
+}
+
+json PausedOnRecorded(const std::vector<StageOutput>& pretrained, const BenchConfig& config) {
+  std::vector<json> scores;
+  for (const StageOutput& p : pretrained)
+    if (p.summary.contains("recorded")) scores.push_back(p.summary["recorded"]["lstm"]);
+  return scores.empty() ? json() : CombineScores(scores, config);
+}
+
+void AddPauseRows(const StageContext& context, const std::vector<StageOutput>& pretrained,
                   const StageOutput& synthetic_run, const std::string& recorded_hash,
                   const RunWindows& main, json* gap, json* timings, json* comparisons) {
   const BenchConfig& c = *context.config;
-  if (PausesOf(c).per_throw <= 0 || main.recorded_folds.empty()) return;
+  if (pretrained.empty() || main.recorded_folds.empty()) return;
   const std::vector<uint64_t> seeds = c.training.AllSeeds();
-  std::vector<StageOutput> pretrained;
-  for (uint64_t seed : seeds) {
-    pretrained.push_back(PausePretrainStage(context, tracked, recorded_hash, main, seed));
-    (*timings)["pause_pretrain/seed" + std::to_string(seed)] = pretrained.back().compute_seconds;
-  }
+  std::vector<Seq2SeqModel> synthetic_only;
+  for (const StageOutput& p : pretrained) synthetic_only.push_back(LoadModel(p.dir / "model"));
   const char* ensembles[] = {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"};
   const char* single = "pause_pretrained_finetuned";
+  const char* paused = "trained_on_synthetic_with_pauses";
   std::map<std::string, std::vector<json>> by_row;
-  for (int k = 0; k < static_cast<int>(main.recorded_folds.size()); ++k) {
+  for (json& brief : (*gap)["folds"]) {
+    const int k = brief["fold"].get<int>();
     const StageOutput fold = RecordedStage(context, synthetic_run, recorded_hash, main, k);
     const StageOutput tuned = PauseFineTuneStage(context, pretrained, fold, recorded_hash, main, k);
     (*timings)["pause_finetune/fold" + std::to_string(k)] = tuned.compute_seconds;
-    json& brief = (*gap)["folds"][static_cast<size_t>(k)];
     for (const char* row : ensembles) {
       by_row[row].push_back(tuned.summary[row]["lstm"]);
       brief[row] = tuned.summary[row]["lstm"]["spatial_rmse_px"];
     }
-    // each seed's fine-tuned model alone, scored as every single-model row
+    // each seed's model alone, scored as every single-model row
     const WindowSet& test = main.recorded_folds.at(static_cast<size_t>(k)).test;
-    std::vector<double> members;
-    for (size_t j = 0; j < seeds.size(); ++j) {
-      const Seq2SeqModel m = LoadModel(tuned.dir / ("model_finetuned-" + std::to_string(j)));
-      json score = ScoreJson(c, test, PredictWindows(m, test));
-      members.push_back(score["spatial_rmse_px"].get<double>());
-      by_row[single].push_back(std::move(score));
-    }
-    brief[single] = SummarizeSeeds(members).mean;
-    if (seeds.size() > 1) brief["per_seed"][single] = members;
+    auto score_members = [&](const char* row, const std::vector<Seq2SeqModel>& models) {
+      std::vector<double> members;
+      for (const Seq2SeqModel& m : models) {
+        json score = ScoreJson(c, test, PredictWindows(m, test));
+        members.push_back(score["spatial_rmse_px"].get<double>());
+        by_row[row].push_back(std::move(score));
+      }
+      brief[row] = SummarizeSeeds(members).mean;
+      if (seeds.size() > 1) brief["per_seed"][row] = members;
+    };
+    std::vector<Seq2SeqModel> finetuned;
+    for (size_t j = 0; j < seeds.size(); ++j)
+      finetuned.push_back(LoadModel(tuned.dir / ("model_finetuned-" + std::to_string(j))));
+    score_members(single, finetuned);
+    score_members(paused, synthetic_only);
   }
   for (auto& [row, scores] : by_row) (*gap)[row] = CombineScores(scores, c);
   (*gap)["pauses"] = PausesJson(PausesOf(c));
   (*gap)["ensemble_size"] = pretrained.size();
   AppendClaims(*gap,
                {{single, "trained_on_recorded"},
-                {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"}},
+                {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"},
+                {paused, "trained_on_synthetic"},
+                {"trained_on_recorded", paused},
+                {paused, "ballistic"}},
                c, comparisons);
 }
 
@@ -168,6 +196,7 @@ json RecordedSweep(const StageContext& context, const std::vector<Track>& record
     std::map<std::string, std::vector<json>> scores;
     json r;
     for (int k = 0; k < static_cast<int>(w.recorded_folds.size()); ++k) {
+      if (!config.recorded.RunsFold(k)) continue;
       for (size_t j = 0; j < seeds.size(); ++j) {
         const StageOutput f = RecordedSweepStage(seeds[j]->context, recorded_hash, w, k);
         (*timings)["recorded_sweep/" + spec.Label() + "/fold" + std::to_string(k) +

@@ -29,10 +29,24 @@ nlohmann::json SimToReal(const StageContext& context,
 // each seed's pause-pretrained model fine-tuned on each fold, scored alone
 // ("pause_pretrained_finetuned", over (seed, fold) as the other rows) and as the mean prediction
 // of the seeds' models beside the same-size ensemble of recorded-only models; with comparisons.
-void AddPauseRows(const StageContext& context, const StageOutput& tracked,
+// Also "trained_on_synthetic_with_pauses": each pause-pretrained model alone on each fold's test
+// throws, before any fine-tuning (a synthetic-only model whose tracks pause as the recorded
+// tracker's do). `pretrained` is PausePretrained's.
+void AddPauseRows(const StageContext& context, const std::vector<StageOutput>& pretrained,
                   const StageOutput& synthetic_run, const std::string& recorded_hash,
                   const RunWindows& main, nlohmann::json* gap, nlohmann::json* timings,
                   nlohmann::json* comparisons);
+
+// One pause pretraining per training seed (PausePretrainStage), when recorded.finetune.pauses is
+// on and the study has recorded throws; empty otherwise.
+std::vector<StageOutput> PausePretrained(const StageContext& context, const StageOutput& tracked,
+                                         const std::string& recorded_hash, const RunWindows& main,
+                                         nlohmann::json* timings);
+
+// The pause-pretrained models' scores on every recorded throw, pooled over the seeds (each stage
+// scores its model on the main run's recorded windows); null when `pretrained` is empty.
+nlohmann::json PausedOnRecorded(const std::vector<StageOutput>& pretrained,
+                                const BenchConfig& config);
 
 // Fig. 5a trained and tested on the recorded throws (k-fold): each run once per training seed and
 // fold, its scores pooled over them.

@@ -406,10 +406,15 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
 
   // The paper's comparisons as paired tests over the same test throws.
   json comparisons = SyntheticComparisons(config, tracks, run_results);
+  // synthetic models whose tracks pause as the recorded tracker's do, on every recorded throw
+  const std::vector<StageOutput> paused =
+      PausePretrained(first_context, tracked, recorded_hash, main_windows, &timings);
+  if (const json on_recorded = PausedOnRecorded(paused, config); !on_recorded.is_null())
+    results["runs"][main_run.Label()]["recorded"]["lstm_tracker_pauses"] = on_recorded;
   if (!recorded.empty() && config.recorded.cross_validation) {
     results["sim_to_real"] =
         SimToReal(first_context, main_trained, recorded_hash, main_windows, &timings, &comparisons);
-    AddPauseRows(first_context, tracked, main_first, recorded_hash, main_windows,
+    AddPauseRows(first_context, paused, main_first, recorded_hash, main_windows,
                  &results["sim_to_real"], &timings, &comparisons);
     if (!config.recorded.holdout.empty())
       AddHoldoutComparisons(config, recorded_names, results["sim_to_real"], &comparisons);

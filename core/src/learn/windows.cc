@@ -226,8 +226,23 @@ std::vector<Split> KFoldThrows(size_t count, const KFoldOptions& options) {
   Rng rng(DeriveSeed(options.seed, 0, /*stream=*/0x6F1D));
   for (size_t i = count; i > 1; --i) std::swap(order[i - 1], order[rng.Below(i)]);
   // dealt round-robin: fold sizes differ by at most one
-  std::vector<size_t> fold_of(count);
-  for (size_t p = 0; p < count; ++p) fold_of[static_cast<size_t>(order[p])] = p % k;
+  std::vector<int32_t> fold_of(count);
+  for (size_t p = 0; p < count; ++p) fold_of[static_cast<size_t>(order[p])] = int32_t(p % k);
+  return FoldsOf(fold_of, options);
+}
+
+std::vector<Split> FoldsOf(std::span<const int32_t> fold_of, const KFoldOptions& options) {
+  options.Validate();
+  const auto k = static_cast<size_t>(options.folds);
+  const size_t count = fold_of.size();
+  std::vector<size_t> sizes(k, 0);
+  for (size_t i = 0; i < count; ++i) {
+    EVTRAJ_CHECK(fold_of[i] >= 0 && static_cast<size_t>(fold_of[i]) < k, "FoldsOf: throw ", i,
+                 " is in fold ", fold_of[i], "; expected 0..", k - 1);
+    ++sizes[static_cast<size_t>(fold_of[i])];
+  }
+  for (size_t f = 0; f < k; ++f)
+    EVTRAJ_CHECK(sizes[f] > 0, "FoldsOf: fold ", f, " has no throw; expected at least one");
   const size_t validation_wanted =
       static_cast<size_t>(std::llround(static_cast<double>(count) * options.validation_fraction));
   std::vector<Split> splits(k);
@@ -235,7 +250,7 @@ std::vector<Split> KFoldThrows(size_t count, const KFoldOptions& options) {
     Split& split = splits[f];
     std::vector<int32_t> rest;
     for (size_t i = 0; i < count; ++i) {
-      (fold_of[i] == f ? split.test : rest).push_back(static_cast<int32_t>(i));
+      (static_cast<size_t>(fold_of[i]) == f ? split.test : rest).push_back(static_cast<int32_t>(i));
     }
     Rng fold_rng(DeriveSeed(options.seed, 1 + f, /*stream=*/0x6F1D));
     for (size_t i = rest.size(); i > 1; --i) std::swap(rest[i - 1], rest[fold_rng.Below(i)]);

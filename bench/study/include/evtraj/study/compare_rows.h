@@ -10,13 +10,9 @@
 #include <string>
 #include <vector>
 
-namespace evtraj::study {
+#include "evtraj/study/recorded_lists.h"
 
-// The recorded throws named in `list` (file names, one a line, '#' comments), as indices into
-// `names` (the recorded files' stems, sorted: the ids of results' per_throw). Errors name the
-// list, the line and the name.
-std::vector<int32_t> ListedThrows(const std::filesystem::path& list,
-                                  const std::vector<std::string>& names);
+namespace evtraj::study {
 
 // The score object at `pointer` (a JSON pointer such as /sim_to_real/trained_on_recorded) of the
 // results file `path`; an error names the file and the pointer when it is absent or carries no

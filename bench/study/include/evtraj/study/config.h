@@ -151,6 +151,21 @@ struct RecordedConfig {
   // k-fold cross-validation by throw on the recorded trajectories (k >= 2): every recorded throw
   // is tested once; recorded tables report mean ± std over folds.
   int folds = 5;
+  // Optional: the folds given as lists of recorded file names (one list file per fold, as
+  // `holdout`; every recorded throw in exactly one), e.g. by recording session or by the blocks a
+  // scene was calibrated without, instead of the seeded shuffle: then a recorded-only model is
+  // trained on the same throws the scene was calibrated on. `folds` becomes their number. As
+  // written, and resolved against the config's folder.
+  std::vector<std::string> fold_lists_text;
+  std::vector<std::filesystem::path> fold_lists;
+  // Resolved when the config is read, from fold_lists and the recorded folder (FoldOfThrows,
+  // recorded_lists.h): throw i's fold; empty = the seeded shuffle.
+  std::vector<int32_t> fold_of_throw;
+  // Optional: the only folds (0-based) whose trainings run (empty = all): a study per held-out
+  // group, e.g. one per calibration block, trains only that block's fold.
+  std::vector<int> only_folds;
+  // Whether fold k's stages run (only_folds).
+  bool RunsFold(int k) const;
   // false: the synthetic runs are still scored on every recorded throw, but the k-fold trainings
   // on recorded throws (the sim-to-real table and the recorded Fig. 5a) are skipped; at the
   // paper's scale they take longer than the whole synthetic sweep.

@@ -99,6 +99,12 @@ struct KFoldOptions {
 // options or count < folds. Thread-safe (pure).
 std::vector<Split> KFoldThrows(size_t count, const KFoldOptions& options = {});
 
+// The same with the folds given: throw i is in fold fold_of[i] (0..options.folds-1, each fold
+// non-empty), e.g. by recording session (leave-one-session-out), so a test fold shares no session
+// with its training throws. Validation drawn and parts sorted as KFoldThrows, which deals its
+// shuffle into folds and calls this. Throws evtraj::Error naming the throw or the empty fold.
+std::vector<Split> FoldsOf(std::span<const int32_t> fold_of, const KFoldOptions& options);
+
 struct DatasetOptions {
   WindowOptions windows;
   SplitOptions split;
