@@ -314,6 +314,9 @@ TEST(Study, GivenRecordedFoldsTestEachListAloneAndOnlyFoldsRunsOne) {
   }
   for (const auto& [label, run] : r["recorded_fig5a"].items())
     EXPECT_EQ(run["test"]["lstm"]["evaluations"], 1) << label;
+  const std::string report = ReadFile(options.results_dir / "report.md");
+  EXPECT_NE(report.find("2-fold cross-validation by the given lists of throws"), std::string::npos);
+  EXPECT_NE(report.find("Only fold 1 ran"), std::string::npos);
   // a throw in two lists, or in none, is refused when the config is read
   WriteFileAtomic(root / "overlap.txt", "real_traj_00040.txt\n" + second);
   try {

@@ -552,12 +552,24 @@ void TrackingLossesMarkdown(const StudyResults& results, std::ostringstream& md)
 // Sim-to-real over the recorded folds.
 void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
                        std::ostringstream& md) {
-  (void)config;
   if (results.has_sim_to_real) {
     const SimToRealResult& gap = results.sim_to_real;
-    md << "## Sim-to-real (recorded trajectories, " << gap.folds.size()
-       << "-fold cross-validation by throw)\n\n"
-       << "Every recorded throw is tested once. Cells: mean ± std over "
+    const RecordedConfig& r = config.recorded;
+    md << "## Sim-to-real (recorded trajectories, " << r.folds << "-fold cross-validation by "
+       << (r.fold_lists.empty() ? "throw" : "the given lists of throws") << ")\n\n";
+    if (!r.fold_lists.empty())
+      md << "The folds are `recorded.fold_lists` (fold k tests the throws of list k, and its "
+            "models never see them). ";
+    if (!r.only_folds.empty()) {
+      std::string folds;
+      for (int k : r.only_folds) folds += (folds.empty() ? "" : ", ") + std::to_string(k);
+      md << "Only fold " << folds
+         << " ran (`recorded.only_folds`): the rows hold its test throws "
+            "alone. ";
+    } else {
+      md << "Every recorded throw is tested once. ";
+    }
+    md << "Cells: mean ± std over "
        << (gap.training_seeds > 1
                ? "(training seed, fold) for the LSTM rows, each trained once per seed (" +
                      std::to_string(gap.training_seeds) +
