@@ -74,6 +74,7 @@ evtraj_test(sim/dataset LIBS evtraj::sim)
 evtraj_test(sim/calibrate LIBS evtraj::calib evtraj::sim)
 evtraj_test(sim/fitted_throws LIBS evtraj::calib evtraj::sim)
 evtraj_test(sim/release LIBS evtraj::sim)
+evtraj_test(sim/arc_acceleration LIBS evtraj::sim)
 
 # emulator
 evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)

@@ -212,6 +212,12 @@ ThrowDistribution ReadThrow(Fields f) {
         ReadTruncatedNormal(f.Object("bounce_tangential_loss"), -1, 1,
                             "the fraction of horizontal velocity lost at each bounce");
   }
+  if (f.Has("arc_acceleration_mps2")) {
+    t.has_arc_acceleration = true;
+    t.arc_acceleration_mps2 =
+        ReadTruncatedNormal(f.Object("arc_acceleration_mps2"), -5, 5,
+                            "the extra vertical acceleration of each arc of flight, m/s^2");
+  }
   if (f.Has("release")) {
     t.has_release = true;
     Fields r = f.Object("release");

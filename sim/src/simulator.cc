@@ -24,6 +24,18 @@ constexpr int kFloorId = -2;
 btVector3 ToBt(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 Eigen::Vector3d FromBt(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
 
+// Coefficient of bounce k from a per-bounce list (the last entry repeats).
+double OfBounce(const std::vector<double>& values, int k) {
+  return values[std::min(values.size() - 1, static_cast<size_t>(k))];
+}
+
+// Arc k's gravity for one ball: the world's plus the throw's extra vertical acceleration of the arc
+// (Bullet keeps a gravity per body).
+void SetArcGravity(const SceneModel& scene, const BallThrow& t, int arc, btRigidBody* body) {
+  body->setGravity(
+      btVector3(0, 0, -scene.physics.gravity_mps2 + OfBounce(t.arc_acceleration_mps2, arc)));
+}
+
 // A fresh Bullet world: floor plane, table box and balls, built from the scene and a throw.
 class BulletWorld {
  public:
@@ -77,6 +89,8 @@ class BulletWorld {
       body->setUserIndex(static_cast<int>(i));
       NoSpeculativeContacts(body.get());
       world_.addRigidBody(body.get());
+      // after addRigidBody, which gives the body the world's gravity
+      if (!t.arc_acceleration_mps2.empty()) SetArcGravity(scene, t, 0, body.get());
       balls_.push_back(std::move(body));
     }
     touching_table_.assign(balls_.size(), false);
@@ -170,11 +184,6 @@ class BulletWorld {
   std::vector<bool> touching_table_;
   std::vector<bool> touching_floor_;
 };
-
-// Coefficient of bounce k from a per-bounce list (the last entry repeats).
-double OfBounce(const std::vector<double>& values, int k) {
-  return values[std::min(values.size() - 1, static_cast<size_t>(k))];
-}
 
 // Truncated normal by rejection (64 tries, then clamped): a fixed number of draws per outcome.
 double DrawTruncated(const scene::TruncatedNormal& d, Rng& rng) {
@@ -345,6 +354,10 @@ ThrowState DrawThrow(const SceneModel& scene, Rng& rng) {
       b.approach_speed_mps = r.approach_speed_fraction * b.velocity_mps.norm();
     }
   }
+  if (d.has_arc_acceleration)
+    for (BallThrow& b : out)
+      for (int k = 0; k <= kDrawnBounces; ++k)
+        b.arc_acceleration_mps2.push_back(DrawTruncated(d.arc_acceleration_mps2, rng));
   return out;
 }
 
@@ -384,6 +397,7 @@ SimulatedThrow SimulateThrow(const SceneModel& scene, const ThrowState& throw_st
         }
         if (!bt.bounce_restitution.empty())
           mb.setRestitution(OfBounce(bt.bounce_restitution, k + 1) / scene.table.restitution);
+        if (!bt.arc_acceleration_mps2.empty()) SetArcGravity(scene, bt, k + 1, &mb);
       }
       const btRigidBody& body = world.ball(i);
       const btTransform& T = body.getWorldTransform();

@@ -128,6 +128,15 @@ struct ThrowDistribution {
   // the ball-table contact has no Coulomb friction (so spin has no effect on the bounce).
   bool has_bounce_tangential_loss = false;
   TruncatedNormal bounce_tangential_loss;
+  // Optional `arc_acceleration_mps2`: an extra vertical acceleration (world +z, m/s^2) of each arc
+  // of flight, the first from the throw to the first table bounce and one after each bounce, drawn
+  // independently per arc of each throw. The effective term for what makes the fall differ from
+  // arc to arc in the recordings (the Magnus lift of the spin each bounce leaves the ball with, the
+  // tracker bending an arc): the recorded arcs' image-plane gravity spreads about three times as
+  // wide as a constant-gravity simulation's (docs/calibration.md, "Arc to arc"). Off when has_ is
+  // false.
+  bool has_arc_acceleration = false;
+  TruncatedNormal arc_acceleration_mps2;
   // Optional `fitted_throws` (calibrated scenes): when set, the start position and velocity are
   // drawn from it instead of the uniform ranges, and each bounce's coefficients from the picked
   // throw's measured ones (the bounce distributions above give their truncation bounds; bounces

@@ -29,6 +29,9 @@ struct BallThrow {
   // friction off and applies the loss to the velocity at the step the bounce begins.
   std::vector<double> bounce_restitution;
   std::vector<double> bounce_tangential_loss;
+  // Per arc of flight k (0 before the first table bounce, k after bounce k; the last entry
+  // repeats), the extra vertical acceleration, m/s^2 (+z: the ball falls slower). Empty: none.
+  std::vector<double> arc_acceleration_mps2;
   // The release before the physics (scene.h, ThrowDistribution::release), the same for every
   // ball of a throw: the ball comes in along its launch direction for approach_us, slowing
   // uniformly from approach_speed_mps to rest at position_m, and is held there for hold_us (0:
@@ -50,7 +53,9 @@ using ThrowState = std::vector<BallThrow>;
 // without them draw exactly as before). With fitted_throws, each ball's position and velocity
 // are instead one fitted throw (a uniform pick) smoothed by 6 normals (scene.h, FittedThrows),
 // and its bounce coefficients follow that throw's measured ones. A scene with a release then
-// draws whether the throw starts held and the hold (two uniforms, whatever the outcome).
+// draws whether the throw starts held and the hold (two uniforms, whatever the outcome), and a
+// scene with arc accelerations last draws kDrawnBounces + 1 of them per ball (so a scene without
+// draws exactly as before).
 ThrowState DrawThrow(const scene::SceneModel& scene, Rng& rng);
 
 // When a ball is done. The trajectory ends when every ball is done or at
