@@ -73,6 +73,7 @@ add_dependencies(evtraj_image_io evtraj_opencv_io)
 # evtraj::emulator — the emulation pipeline (trajectory -> frames -> events), the emulated
 # dataset directory, previews and video/frames input. Used by `evtraj emulate` and the bench.
 add_library(evtraj_emulator
+  src/clock_jitter.cc
   src/emulate_directory.cc
   src/emulation.cc
   src/preview.cc

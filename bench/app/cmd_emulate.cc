@@ -84,6 +84,12 @@ void AddEmulateCommand(CLI::App& app) {
                   "leak events per pixel per s (v2e leak_rate_hz)");
   cmd->add_option("--shot-noise-rate-hz", px.shot_noise_rate_hz,
                   "shot-noise events per pixel per s in the dark (v2e shot_noise_rate_hz)");
+  auto& jitter = a->dir.emulation.clock_jitter;
+  cmd->add_option("--clock-jitter-us", jitter.sigma_us,
+                  "timestamp error of the recording system: standard deviation of a slowly "
+                  "varying offset added to every event's time, us, 0 = off");
+  cmd->add_option("--clock-jitter-correlation-us", jitter.correlation_us,
+                  "its correlation time (Ornstein-Uhlenbeck), us");
   cmd->add_flag("--clean", a->clean,
                 "ideal pixels: no mismatch, low-pass, refractory, leak or shot noise (v2e "
                 "--dvs_params clean); overrides the pixel options");

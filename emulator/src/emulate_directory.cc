@@ -77,6 +77,9 @@ json OptionsJson(const EmulateDirectoryOptions& o) {
         {"leak_rate_hz", p.leak_rate_hz},
         {"shot_noise_rate_hz", p.shot_noise_rate_hz},
         {"shot_noise_bright_factor", p.shot_noise_bright_factor}}},
+      {"clock_jitter",
+       {{"sigma_us", o.emulation.clock_jitter.sigma_us},
+        {"correlation_us", o.emulation.clock_jitter.correlation_us}}},
   };
 }
 

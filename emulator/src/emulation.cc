@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "evtraj/core/util/error.h"
+#include "evtraj/core/util/rng.h"
 
 namespace evtraj::emulator {
 
@@ -23,6 +24,7 @@ void FrameTimingOptions::Validate() const {
 void EmulationOptions::Validate() const {
   timing.Validate();
   pixel.Validate();
+  clock_jitter.Validate();
 }
 
 namespace {
@@ -128,6 +130,9 @@ EmulatedTrajectory EmulateTrajectory(const scene::SceneModel& scene,
     }
     t = next;
   }
+  // the offset's own stream of the trajectory's noise seed
+  ApplyClockJitter(options.clock_jitter, DeriveSeed(options.pixel.seed, 0, 0xc10c), out.t_begin_us,
+                   out.t_end_us, &out.events);
   return out;
 }
 

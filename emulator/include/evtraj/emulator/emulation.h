@@ -10,6 +10,7 @@
 
 #include "evtraj/core/events/event.h"
 #include "evtraj/core/events/event_file.h"
+#include "evtraj/emulator/clock_jitter.h"
 #include "evtraj/emulator/pixel_model.h"
 #include "evtraj/emulator/renderer.h"
 #include "evtraj/scene/ground_truth.h"
@@ -45,6 +46,8 @@ struct EmulationOptions {
   // The pixel model; its seed is the trajectory's noise seed (EmulateDirectory derives one per
   // trajectory from its own seed).
   PixelModelOptions pixel;
+  // The recording system's timestamp error, applied to the pixel model's events (off by default).
+  ClockJitterOptions clock_jitter;
   // For benchmarks and tests: render every frame whole and step every pixel with the
   // full-frame pixel model (the path before region rendering and the sparse model). The same
   // events. Default false.

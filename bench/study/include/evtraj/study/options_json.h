@@ -75,7 +75,9 @@ inline void from_json(const nlohmann::json& j, PixelModelOptions& o) {
   o.shot_noise_rate_hz = j.value("shot_noise_rate_hz", d.shot_noise_rate_hz);
   o.shot_noise_bright_factor = j.value("shot_noise_bright_factor", d.shot_noise_bright_factor);
 }
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(EmulationOptions, renderer, timing, pixel)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(ClockJitterOptions, sigma_us, correlation_us)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(EmulationOptions, renderer, timing, pixel,
+                                                clock_jitter)
 }  // namespace evtraj::emulator
 
 namespace evtraj::study {
