@@ -7,6 +7,8 @@
 
 #include <cmath>
 
+#include "evtraj/core/util/rng.h"
+
 namespace evtraj {
 namespace {
 
@@ -35,6 +37,29 @@ TEST(TrackFidelity, BounceLineAndArcGravityDoNotDependOnTheStartTime) {
     for (double g : f.gravity_pxps2) EXPECT_NEAR(g, 2200, 1.0) << start_us;
     ASSERT_EQ(f.apex_ratio.size(), 0u) << start_us;
   }
+}
+
+// A straight flight at 500 px/s along u, a point every 4 ms, with the stamps or the positions
+// across the motion noisy: the timing jitter sees the first and not the second.
+TEST(TrackFidelity, TimingJitterIsTheStampNoiseAlongTheMotion) {
+  auto track = [](double stamp_sigma_us, double across_sigma_px) {
+    Rng rng(11);
+    Track t;
+    for (int i = 0; i < 150; ++i) {
+      const int64_t us = 4000LL * i;
+      const double stamp = static_cast<double>(us) + stamp_sigma_us * rng.Normal();
+      const double across = across_sigma_px * rng.Normal();
+      t.push_back({static_cast<int64_t>(std::llround(stamp)), 300 - 500 * us * 1e-6, 100 + across});
+    }
+    return t;
+  };
+  EXPECT_LT(MeasureFidelity(track(0, 0)).timing_jitter_px, 0.01);
+  // 1 ms of stamp noise at 500 px/s: 0.5 px along the motion, less the 3 of 20 degrees of
+  // freedom the quadratic takes (sqrt(17 / 20)), give or take the median's spread over 14 windows
+  EXPECT_NEAR(MeasureFidelity(track(1000, 0)).timing_jitter_px, 0.5 * std::sqrt(17.0 / 20), 0.08);
+  const TrajectoryFidelity across = MeasureFidelity(track(0, 0.5));
+  EXPECT_LT(across.timing_jitter_px, 0.05);
+  EXPECT_GT(across.jitter_px, 0.3);  // the index-based jitter sees the across-motion noise
 }
 
 }  // namespace

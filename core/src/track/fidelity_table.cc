@@ -47,8 +47,8 @@ json FidelityRow(const std::string& name, const std::string& unit,
 json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track>& recorded,
                        double d_px) {
   struct Set {
-    std::vector<double> duration, bounces, line, gravity, apex, jitter, raw_rate, raw_spacing,
-        pause;
+    std::vector<double> duration, bounces, line, gravity, apex, jitter, timing, raw_rate,
+        raw_spacing, pause;
     std::map<std::string, std::vector<double>> spacing, cv, rate;
   };
   const double d = d_px;
@@ -63,6 +63,7 @@ json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track
       s.gravity.insert(s.gravity.end(), f.gravity_pxps2.begin(), f.gravity_pxps2.end());
       s.apex.insert(s.apex.end(), f.apex_ratio.begin(), f.apex_ratio.end());
       s.jitter.push_back(f.jitter_px);
+      s.timing.push_back(f.timing_jitter_px);
       s.raw_rate.push_back(f.rate_hz);
       s.raw_spacing.push_back(f.spacing_px);
       int64_t pause_us = 0;
@@ -100,6 +101,10 @@ json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track
                              "restitution spread per bounce (spin, ball and table variation)"));
   rows.push_back(FidelityRow("jitter (9-point Savitzky-Golay residual)", "px", a.jitter, b.jitter,
                              "tracker noise: event density and the tracker's queue length"));
+  rows.push_back(FidelityRow("timing jitter (along the motion, about u(t), v(t) quadratics)", "px",
+                             a.timing, b.timing,
+                             "the time stamps: the sensor's or host's clock and readout "
+                             "(emulation.clock_jitter)"));
   rows.push_back(FidelityRow("raw rate", "Hz", a.raw_rate, b.raw_rate,
                              "tracker update granularity (events per update, spatial delta)"));
   rows.push_back(FidelityRow("raw spacing", "px", a.raw_spacing, b.raw_spacing,

@@ -33,6 +33,32 @@ double ParabolaCurvature(const Track& t, size_t lo, size_t hi) {
   return std::isfinite(x(2)) ? x(2) : kNaN;
 }
 
+// Along-motion RMS residual of quadratics u(t), v(t) over points [lo, hi) (the direction from
+// the fitted velocity at each point), px; NaN when ill-posed.
+double AlongMotionResidual(const Track& t, size_t lo, size_t hi) {
+  const size_t n = hi - lo;
+  const double t0 = 0.5 * (t[lo].t_us + t[hi - 1].t_us);
+  Eigen::MatrixXd a(n, 3);
+  Eigen::MatrixXd y(n, 2);
+  for (size_t i = 0; i < n; ++i) {
+    const double s = (t[lo + i].t_us - t0) * 1e-6;
+    a.row(i) << 1, s, s * s;
+    y.row(i) << t[lo + i].u_px, t[lo + i].v_px;
+  }
+  const Eigen::MatrixXd c = a.colPivHouseholderQr().solve(y);  // 3 x 2
+  const Eigen::MatrixXd r = y - a * c;
+  double sum = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double s = a(i, 1);
+    const Eigen::Vector2d v(c(1, 0) + 2 * c(2, 0) * s, c(1, 1) + 2 * c(2, 1) * s);
+    if (!(v.norm() > 0)) return kNaN;
+    const double along = r.row(i).dot(v.normalized());
+    sum += along * along;
+  }
+  const double rms = std::sqrt(sum / static_cast<double>(n));
+  return std::isfinite(rms) ? rms : kNaN;
+}
+
 }  // namespace
 
 TrajectoryFidelity MeasureFidelity(const Track& track, const TrajectoryFidelityOptions& o) {
@@ -98,6 +124,23 @@ TrajectoryFidelity MeasureFidelity(const Track& track, const TrajectoryFidelityO
     if (std::isfinite(apex) && std::isfinite(previous_apex) && previous_apex > 0)
       f.apex_ratio.push_back(apex / previous_apex);
     previous_apex = apex;
+  }
+  std::vector<double> timing;
+  const auto w = static_cast<size_t>(o.timing_window);
+  for (size_t lo = 0; w >= 4 && lo + w <= track.size(); lo += w / 2) {
+    const int64_t a = track[lo].t_us, b = track[lo + w - 1].t_us;
+    if (b - a > o.timing_max_span_us) continue;
+    if (std::any_of(bounce_us.begin(), bounce_us.end(),
+                    [&](int64_t x) { return x >= a && x <= b; }))
+      continue;
+    const double r = AlongMotionResidual(track, lo, lo + w);
+    if (std::isfinite(r)) timing.push_back(r);
+  }
+  if (timing.empty()) {
+    f.timing_jitter_px = kNaN;
+  } else {
+    std::nth_element(timing.begin(), timing.begin() + timing.size() / 2, timing.end());
+    f.timing_jitter_px = timing[timing.size() / 2];
   }
   const JitterStats j = ComputeJitterStats({track}, o.jitter_window, o.jitter_order);
   f.jitter_px = j.points > 0 ? j.rms_px : kNaN;

@@ -20,6 +20,10 @@ struct TrajectoryFidelityOptions {
   // Jitter: RMS residual of a centred Savitzky–Golay fit of this window (odd, points) and order.
   int jitter_window = 9;
   int jitter_order = 2;
+  // Timing jitter: windows of this many consecutive points (every half window), spanning at most
+  // timing_max_span_us and no bounce.
+  int timing_window = 20;
+  int64_t timing_max_span_us = 120'000;
 };
 
 struct TrajectoryFidelity {
@@ -34,6 +38,11 @@ struct TrajectoryFidelity {
   std::vector<double> apex_ratio;
   // RMS Savitzky–Golay residual, px (NaN for too short a track).
   double jitter_px = 0;
+  // Along the motion, the RMS scatter of the points about quadratics u(t), v(t) fitted over a
+  // window (median over the windows, px; NaN without one): the noise in the tracker's time
+  // stamps (and in its position along the motion), which the jitter over the point index above
+  // does not see. Across the motion the two agree.
+  double timing_jitter_px = 0;
   // Consecutive point spacing: mean (px) and coefficient of variation; mean rate (Hz).
   double spacing_px = 0;
   double spacing_cv = 0;
