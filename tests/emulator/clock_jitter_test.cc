@@ -106,20 +106,7 @@ TEST(ClockJitter, OutOfRangeOptionsAreErrorsNamingTheField) {
 // (x, y, polarity) events, each at most a few sigma from its time without it.
 TEST(ClockJitter, EmulationKeepsTheEventsAndOnlyMovesTheirTimes) {
   auto s = testing::TableScene();
-  scene::GroundTruth truth;
-  truth.num_balls = 1;
-  for (int64_t t = 0; t <= 200'000; t += 1000) {
-    scene::BallState row;
-    row.t_us = t;
-    row.position_m = {-0.25 + 1.0 * t * 1e-6, 0.05, 0.9};
-    row.velocity_mps = {1.0, 0, 0};
-    const auto p = scene::Project(s.camera, row.position_m);
-    row.u_px = p.u_px;
-    row.v_px = p.v_px;
-    row.in_view = p.in_view;
-    row.radius_px = scene::ApparentRadiusPx(s.camera, row.position_m, s.balls[0].radius_m);
-    truth.rows.push_back(row);
-  }
+  const scene::GroundTruth truth = testing::StraightFlight(s, 200'000);
   EmulationOptions o;
   o.renderer = RendererKind::kAnalytic;
   o.pixel = CleanPixelOptions();

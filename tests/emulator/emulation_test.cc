@@ -16,24 +16,7 @@ namespace evtraj::emulator {
 namespace {
 namespace fs = std::filesystem;
 
-// A ball flying in a straight line over the table at 1 m/s, ground truth every 1 ms.
-scene::GroundTruth StraightFlight(const scene::SceneModel& s, int64_t duration_us) {
-  scene::GroundTruth truth;
-  truth.num_balls = 1;
-  for (int64_t t = 0; t <= duration_us; t += 1000) {
-    scene::BallState row;
-    row.t_us = t;
-    row.position_m = {-0.25 + 1.0 * t * 1e-6, 0.05, 0.9};
-    row.velocity_mps = {1.0, 0, 0};
-    const auto p = scene::Project(s.camera, row.position_m);
-    row.u_px = p.u_px;
-    row.v_px = p.v_px;
-    row.in_view = p.in_view;
-    row.radius_px = scene::ApparentRadiusPx(s.camera, row.position_m, s.balls[0].radius_m);
-    truth.rows.push_back(row);
-  }
-  return truth;
-}
+using testing::StraightFlight;
 
 TEST(EmulationTest, EventCentroidFollowsTheProjectedBall) {
   auto s = testing::TableScene();
