@@ -21,12 +21,14 @@ using json = nlohmann::json;
 // An image-plane throw with known causes: u moves left at speed_pxps (plus u_accel_pxps2, e.g. a
 // drag), v falls with image gravity g_pxps2 and bounces on line_px with restitution e; an entry
 // hook adds hook_u_px, hook_v_px times exp(-t / 20 ms) to u, v; the tracker's window averages the
-// ball over the trailing window_ms; noise across and along the motion. Sampled every 4 ms while u
+// ball, moved lead_px along its direction of motion (a mean biased towards the leading edge),
+// over the trailing window_ms; noise across and along the motion. Sampled every 4 ms while u
 // >= 0 (3 s at most).
 struct ImageThrow {
   double u0_px = 300, speed_pxps = 380, u_accel_pxps2 = 0;
   double v0_px = 60, vv0_pxps = 50, g_pxps2 = 2300, line_px = 138, e = 0.85;
   double hook_u_px = 0, hook_v_px = 0, window_ms = 0, noise_across_px = 0, noise_along_px = 0;
+  double lead_px = 0;
 };
 
 // The noiseless ball at t (s).
@@ -51,9 +53,13 @@ Track MakeTrack(const ImageThrow& p, Rng& rng) {
     double u = 0, v = 0;
     constexpr int kSub = 24;
     for (int k = 0; k < kSub; ++k) {
-      double uk, vk;
-      Ball(p, t - p.window_ms * 1e-3 * (k + 0.5) / kSub, &uk, &vk);
-      u += uk / kSub, v += vk / kSub;
+      const double tk = t - p.window_ms * 1e-3 * (k + 0.5) / kSub;
+      double uk, vk, un, vn;
+      Ball(p, tk, &uk, &vk);
+      Ball(p, tk + 1e-5, &un, &vn);
+      const double step = std::hypot(un - uk, vn - vk);
+      u += (uk + p.lead_px * (un - uk) / step) / kSub;
+      v += (vk + p.lead_px * (vn - vk) / step) / kSub;
     }
     if (u < 0) break;
     // direction of motion from the noiseless ball
@@ -151,6 +157,29 @@ TEST(FidelityDiagnosis, BounceLineRoundingRecoversTheTrackerWindow) {
   EXPECT_NEAR(d2["evidence"]["apex_line"]["difference"].get<double>(), 2.0, 0.3);
   EXPECT_NE(d2["text"].get<std::string>().find("the corner is the larger part"), std::string::npos)
       << d2["text"];
+}
+
+// Off the V about the corner: a plain window rounds it (above the V on both sides), a window
+// over a mean led along the motion keeps the descent's downward lead past the corner (below the
+// rising arc until the window has refilled), and the diagnosis tells the two apart.
+TEST(FidelityDiagnosis, BounceOffsetFromTheVTellsALeadingMeanFromRounding) {
+  ImageThrow rounded, led;
+  rounded.window_ms = led.window_ms = 10;
+  led.lead_px = 1.5;
+  const std::vector<Track> synthetic = MakeSet(rounded, 40, 2), recorded = MakeSet(led, 40, 3);
+  const json d = Diagnose(synthetic, recorded, "bounce line y");
+  const json& e = d["evidence"];
+  EXPECT_LT(e["off_v_before"]["synthetic_median"].get<double>(), 0);
+  EXPECT_LT(e["off_v_after"]["synthetic_median"].get<double>(), 0);
+  EXPECT_GT(e["off_v_after"]["recorded_median"].get<double>(), 0);
+  EXPECT_LT(e["off_v_after"]["ci_high"].get<double>(), 0);
+  EXPECT_NE(d["text"].get<std::string>().find("off the V"), std::string::npos) << d["text"];
+  // an exact V sampled every 4 ms is on it
+  for (const Track& t : MakeSet({}, 10, 4))
+    for (const BounceMeasure& b : MeasureForDiagnosis(t).bounces) {
+      EXPECT_LT(std::abs(b.before_px), 0.1);
+      EXPECT_LT(std::abs(b.after_px), 0.1);
+    }
 }
 
 TEST(FidelityDiagnosis, DurationNamesTheSlowerThrows) {

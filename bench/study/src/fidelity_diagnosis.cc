@@ -33,6 +33,8 @@ constexpr int kMinArcPoints = 8;
 // The sides of a bounce fitted for its corner: from 12 to 70 ms away from the lowest point.
 constexpr int64_t kSideNearUs = 12'000;
 constexpr int64_t kSideFarUs = 70'000;
+// The span either side of a bounce's corner over which the track's offset from the V is taken.
+constexpr double kNearCornerS = 0.012;
 // A gap between two points longer than this is a dropout of the tracker.
 constexpr int64_t kGapUs = 10'000;
 // The first points of a track, where the recorded hand holds the ball before the throw; and a
@@ -108,7 +110,7 @@ std::vector<ArcMeasure> MeasureArcs(const Track& track, const std::vector<int64_
 // A bounce's line, the corner of its V and the rounding between them.
 BounceMeasure MeasureBounce(const Track& track, int64_t t_bounce_us) {
   BounceMeasure b;
-  b.apex_px = b.rounding_px = b.window_ms = kNaN;
+  b.apex_px = b.rounding_px = b.window_ms = b.before_px = b.after_px = kNaN;
   // the lowest point within ±20 ms of the first point at or after the instant (as
   // MeasureFidelity's bounce line)
   const auto it = std::lower_bound(track.begin(), track.end(), t_bounce_us,
@@ -153,6 +155,19 @@ BounceMeasure MeasureBounce(const Track& track, int64_t t_bounce_us) {
   // a boxcar of width W over a V of slopes a (in) and b (out) lowers its peak by W ab / 2(a + b)
   if (slope_down > 0 && slope_up > 0 && b.rounding_px > 0)
     b.window_ms = 1e3 * 2 * (slope_down + slope_up) * b.rounding_px / (slope_down * slope_up);
+  // the track's mean offset from the V on either side of the corner
+  double sum[2] = {0, 0};
+  int n[2] = {0, 0};
+  for (const TrackPoint& p : track) {
+    const double x = (p.t_us - tl) * 1e-6, from_corner = x - t_meet;
+    if (std::abs(from_corner) >= kNearCornerS) continue;
+    const bool after = from_corner >= 0;
+    const Eigen::Vector3d& side = after ? pa : pb;
+    sum[after] += p.v_px - (side(0) + side(1) * x + side(2) * x * x);
+    ++n[after];
+  }
+  if (n[0] >= 2) b.before_px = sum[0] / n[0];
+  if (n[1] >= 2) b.after_px = sum[1] / n[1];
   return b;
 }
 
@@ -362,6 +377,9 @@ json DiagnoseBounceLine(const Sets& s, const FidelityDiagnosisOptions& o) {
       Compare(s, per_bounce(&BounceMeasure::rounding_px), o, o.seed + 22);
   const DiagnosisQuantity window =
       Compare(s, per_bounce(&BounceMeasure::window_ms), o, o.seed + 23);
+  const DiagnosisQuantity before =
+      Compare(s, per_bounce(&BounceMeasure::before_px), o, o.seed + 26);
+  const DiagnosisQuantity after = Compare(s, per_bounce(&BounceMeasure::after_px), o, o.seed + 27);
   // the line's tilt across the image (camera roll against the table)
   auto tilt = [&](const std::vector<TrackMeasure>& set, uint64_t seed) {
     std::vector<double> x, y;
@@ -388,6 +406,11 @@ json DiagnoseBounceLine(const Sets& s, const FidelityDiagnosisOptions& o) {
     text +=
         "the corner is the larger part: where the table is in the image (camera "
         "pitch/height, contact point, spread of bounce depths)";
+  if (Differs(after, o.alpha) || Differs(before, o.alpha))
+    text += "; about the corner the track is off the V by " + Clause("before", before, "px", 2) +
+            ", " + Clause("after", after, "px", 2) +
+            " (+ = below; a queue mean rounds the corner, both < 0; a mean biased towards the "
+            "leading edge stays below the rising arc while its queue refills, after > 0)";
   if (tilt_differs)
     text += "; the line's tilt across the image differs (" + F(ts.value, 4) + " vs " +
             F(tr.value, 4) + " px/px): camera roll";
@@ -397,6 +420,8 @@ json DiagnoseBounceLine(const Sets& s, const FidelityDiagnosisOptions& o) {
        {{"apex_line", QuantityJson(apex, "px")},
         {"rounding", QuantityJson(rounding, "px")},
         {"rounding_window", QuantityJson(window, "ms")},
+        {"off_v_before", QuantityJson(before, "px")},
+        {"off_v_after", QuantityJson(after, "px")},
         {"tilt_synthetic",
          {{"unit", "px/px"}, {"slope", ts.value}, {"ci_low", ts.ci_low}, {"ci_high", ts.ci_high}}},
         {"tilt_recorded",

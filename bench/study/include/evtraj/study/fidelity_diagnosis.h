@@ -10,7 +10,9 @@
 //    tracker's rounding of the V (its queue mean averages the descent and the ascent); the apex
 //    of parabolas fitted on either side of the bounce (the V's corner) is free of it. If the
 //    apex lines agree and the rounding differs, the tracker's time window differs (estimated
-//    from the rounding and the slopes), not the camera or the table.
+//    from the rounding and the slopes), not the camera or the table. The track's mean offset
+//    from the V just before and after the corner tells a rounding queue mean from one biased
+//    along the motion (which stays below the rising arc while the queue refills).
 //  - gravity per arc: arcs split by kind (entry arc before the first bounce, complete arcs between
 //    two bounces, exit arc after the last), each with its horizontal image acceleration: a
 //    tracker hook at the image border shows as a large |u''| in entry/exit arcs only, a drag as
@@ -75,6 +77,11 @@ struct BounceMeasure {
   // apex - line (px) and the boxcar window that rounds a V of these slopes so much, ms.
   double rounding_px = 0;
   double window_ms = 0;
+  // Mean of v - the V (the two parabolas, each on its side of the corner) over the points
+  // 0..12 ms before and after the corner, px, + = below the V. A queue mean rounds the corner
+  // (both < 0); a mean biased towards the ball's leading edge holds the old offset past the
+  // corner while the queue refills, so the track stays below the rising arc (after > 0).
+  double before_px = 0, after_px = 0;
 };
 
 // Per-track measurements that the diagnosis compares.
