@@ -77,6 +77,7 @@ add_library(evtraj_emulator
   src/emulate_directory.cc
   src/emulation.cc
   src/preview.cc
+  src/threshold_spread.cc
   src/video_input.cc
 )
 add_library(evtraj::emulator ALIAS evtraj_emulator)

@@ -81,6 +81,7 @@ evtraj_test(emulator/pixel_model LIBS evtraj::pixel_model)
 evtraj_test(emulator/renderer LIBS evtraj::render evtraj::sim)
 evtraj_test(emulator/emulation LIBS evtraj::emulator evtraj::sim)
 evtraj_test(emulator/clock_jitter LIBS evtraj::emulator evtraj::sim)
+evtraj_test(emulator/threshold_spread LIBS evtraj::emulator evtraj::sim)
 evtraj_test(emulator/tracker_on_emulated LIBS evtraj::emulator evtraj::sim)
 
 # bench / end to end

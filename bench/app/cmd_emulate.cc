@@ -90,6 +90,12 @@ void AddEmulateCommand(CLI::App& app) {
                   "varying offset added to every event's time, us, 0 = off");
   cmd->add_option("--clock-jitter-correlation-us", jitter.correlation_us,
                   "its correlation time (Ornstein-Uhlenbeck), us");
+  auto& spread = a->dir.emulation.threshold_spread;
+  cmd->add_option("--threshold-log-sigma", spread.log_sigma,
+                  "per-trajectory contrast thresholds: standard deviation of log(threshold / "
+                  "nominal), one draw per trajectory shared by ON and OFF, 0 = off");
+  cmd->add_option("--polarity-log-sigma", spread.polarity_log_sigma,
+                  "per-trajectory ON/OFF imbalance: standard deviation of log(ON / OFF), 0 = off");
   cmd->add_flag("--clean", a->clean,
                 "ideal pixels: no mismatch, low-pass, refractory, leak or shot noise (v2e "
                 "--dvs_params clean); overrides the pixel options");

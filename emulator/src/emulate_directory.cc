@@ -80,6 +80,9 @@ json OptionsJson(const EmulateDirectoryOptions& o) {
       {"clock_jitter",
        {{"sigma_us", o.emulation.clock_jitter.sigma_us},
         {"correlation_us", o.emulation.clock_jitter.correlation_us}}},
+      {"threshold_spread",
+       {{"log_sigma", o.emulation.threshold_spread.log_sigma},
+        {"polarity_log_sigma", o.emulation.threshold_spread.polarity_log_sigma}}},
   };
 }
 
@@ -87,14 +90,22 @@ struct Figures {
   int64_t events = 0, on = 0, frames = 0, t_begin_us = 0, t_end_us = 0;
   // data rows of the ground-truth CSV (-1: not recorded, by an older version)
   int64_t truth_rows = -1;
+  // the contrast thresholds it was emulated with (0: not recorded, by an older version)
+  double on_threshold = 0, off_threshold = 0;
 };
 
 json FiguresJson(const std::string& stem, const std::string& event_file, const Figures& f) {
-  return {{"trajectory", stem},         {"event_file", event_file},
-          {"events", f.events},         {"on", f.on},
-          {"off", f.events - f.on},     {"frames", f.frames},
-          {"t_begin_us", f.t_begin_us}, {"t_end_us", f.t_end_us},
-          {"truth_rows", f.truth_rows}};
+  return {{"trajectory", stem},
+          {"event_file", event_file},
+          {"events", f.events},
+          {"on", f.on},
+          {"off", f.events - f.on},
+          {"frames", f.frames},
+          {"t_begin_us", f.t_begin_us},
+          {"t_end_us", f.t_end_us},
+          {"truth_rows", f.truth_rows},
+          {"on_threshold", f.on_threshold},
+          {"off_threshold", f.off_threshold}};
 }
 
 Figures ReadFigures(const fs::path& path) {
@@ -107,6 +118,8 @@ Figures ReadFigures(const fs::path& path) {
     f.t_begin_us = j.at("t_begin_us").get<int64_t>();
     f.t_end_us = j.at("t_end_us").get<int64_t>();
     f.truth_rows = j.value("truth_rows", int64_t{-1});
+    f.on_threshold = j.value("on_threshold", 0.0);
+    f.off_threshold = j.value("off_threshold", 0.0);
     return f;
   } catch (const json::exception& e) {
     Fail("emulate: ", path, " is not a valid per-trajectory summary (", e.what(),
@@ -239,6 +252,8 @@ EmulateDirectorySummary EmulateDirectory(const EmulateDirectoryOptions& options)
       f.t_begin_us = result.t_begin_us;
       f.t_end_us = result.t_end_us;
       f.truth_rows = static_cast<int64_t>(result.truth.rows.size());
+      f.on_threshold = result.on_threshold;
+      f.off_threshold = result.off_threshold;
       figures[i] = f;
       // written last: its presence marks the trajectory complete
       WriteFileAtomic(summary_path, FiguresJson(item.stem, item.stem + ext, f).dump(2) + "\n");

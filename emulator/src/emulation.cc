@@ -25,6 +25,7 @@ void EmulationOptions::Validate() const {
   timing.Validate();
   pixel.Validate();
   clock_jitter.Validate();
+  threshold_spread.Validate();
 }
 
 namespace {
@@ -78,8 +79,14 @@ EmulatedTrajectory EmulateTrajectory(const scene::SceneModel& scene,
   out.truth = truth;
   out.events = EventPacket(w, h);
 
+  // the thresholds' own stream of the trajectory's noise seed
+  const PixelModelOptions pixel =
+      DrawThresholds(options.threshold_spread, options.pixel,
+                     DeriveSeed(options.pixel.seed, 0, 0x746872 /* "thr" */));
+  out.on_threshold = pixel.on_threshold;
+  out.off_threshold = pixel.off_threshold;
   PixelModel model(
-      w, h, options.pixel,
+      w, h, pixel,
       options.reference_full_frames ? PixelModel::Mode::kFullFrame : PixelModel::Mode::kSparse);
   std::vector<float> frame(static_cast<size_t>(w) * h);
   scene::SceneSnapshot snapshot = scene::SnapshotAt(truth, out.t_begin_us);
@@ -89,7 +96,7 @@ EmulatedTrajectory EmulateTrajectory(const scene::SceneModel& scene,
   if (out.t_end_us == out.t_begin_us) return out;
 
   const FrameTimingOptions& timing = options.timing;
-  const double threshold = std::min(options.pixel.on_threshold, options.pixel.off_threshold);
+  const double threshold = std::min(pixel.on_threshold, pixel.off_threshold);
   int64_t t = out.t_begin_us;
   int64_t dt = timing.min_frame_interval_us;
   int64_t k = 0;

@@ -265,6 +265,21 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
       EXPECT_NE(per_seed[row][1], one[row]) << row << " fold " << k;
     }
   }
+  // The two synthetic-only models averaged: one evaluation per fold, absent with one seed, and
+  // on each fold no worse than its members on average (the squared error of a mean prediction
+  // is at most the mean of the members' squared errors).
+  EXPECT_FALSE(p["sim_to_real"].contains("ensemble_trained_on_synthetic"));
+  ASSERT_TRUE(finite_positive(g2["ensemble_trained_on_synthetic"]));
+  EXPECT_EQ(g2["ensemble_trained_on_synthetic"]["evaluations"], folds);
+  for (size_t k = 0; k < folds; ++k) {
+    const json& members = g2["folds"][k]["per_seed"]["trained_on_synthetic"];
+    ASSERT_EQ(members.size(), 2u);
+    const double a = members[0].get<double>(), b = members[1].get<double>();
+    EXPECT_NE(a, b) << "fold " << k;
+    EXPECT_LE(g2["folds"][k]["ensemble_trained_on_synthetic"].get<double>(),
+              std::sqrt((a * a + b * b) / 2) + 1e-9)
+        << "fold " << k;
+  }
   // the recorded Fig. 5a runs, too
   for (const auto& [label, run] : two["recorded_fig5a"].items()) {
     EXPECT_EQ(run["test"]["lstm"]["evaluations"], 2 * folds) << label;

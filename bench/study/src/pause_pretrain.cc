@@ -47,7 +47,8 @@ std::string MemberSuffix(const char* what, size_t k) {
   return s;
 }
 
-// The mean of the models' predictions on `set`, scored as every stage scores one model.
+}  // namespace
+
 json ScoreEnsemble(const BenchConfig& c, const std::vector<Seq2SeqModel>& models,
                    const WindowSet& set) {
   std::vector<double> mean(set.size() * static_cast<size_t>(set.w_out) * 3, 0.0);
@@ -58,8 +59,6 @@ json ScoreEnsemble(const BenchConfig& c, const std::vector<Seq2SeqModel>& models
   for (double& v : mean) v /= static_cast<double>(models.size());
   return {{"lstm", ScoreJson(c, set, mean)}};
 }
-
-}  // namespace
 
 void PauseOptions::Validate() const {
   EVTRAJ_CHECK(std::isfinite(per_throw) && per_throw >= 0,

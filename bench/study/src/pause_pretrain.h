@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "evtraj/core/learn/seq2seq_model.h"
+#include "evtraj/core/learn/window.h"
 #include "evtraj/core/track/track.h"
 #include "evtraj/study/config.h"
 #include "stages.h"
@@ -54,6 +56,11 @@ StageOutput PausePretrainStage(const StageContext& context, const StageOutput& t
 // throws), and as many models trained on the fold's recorded throws alone (the training seeds;
 // the first is `recorded_fold`'s own model, RecordedStage). Each row is its ensemble's mean
 // prediction: "ensemble_pause_pretrained_finetuned" and "ensemble_trained_on_recorded".
+// The mean of the models' predictions on `set`, scored as every stage scores one model:
+// {"lstm": score}.
+nlohmann::json ScoreEnsemble(const BenchConfig& c, const std::vector<Seq2SeqModel>& models,
+                             const WindowSet& set);
+
 StageOutput PauseFineTuneStage(const StageContext& context,
                                const std::vector<StageOutput>& pretrained,
                                const StageOutput& recorded_fold, const std::string& recorded_hash,

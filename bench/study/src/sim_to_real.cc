@@ -99,12 +99,27 @@ json SimToReal(const StageContext& context, const std::vector<StageOutput>& synt
     if (seeds.size() > 1) brief["finetune_learning_rates"] = rates;
     per_fold.push_back(brief);
   }
+  // The seeds' synthetic-only models averaged, beside trained_on_synthetic (each alone): how
+  // much of its error on recorded throws is the seeds disagreeing off their training
+  // distribution rather than a bias they share. Prediction only, no stage: no cached key moves.
+  if (seeds.size() > 1) {
+    std::vector<Seq2SeqModel> members;
+    for (const StageOutput& s : synthetic_runs) members.push_back(LoadModel(s.dir / "model"));
+    std::vector<json> scores;
+    for (json& brief : per_fold) {
+      const WindowSet& test = main.recorded_folds.at(brief["fold"].get<size_t>()).test;
+      scores.push_back(ScoreEnsemble(config, members, test)["lstm"]);
+      brief["ensemble_trained_on_synthetic"] = scores.back()["spatial_rmse_px"];
+    }
+    if (!scores.empty()) by_model["ensemble_trained_on_synthetic"] = std::move(scores);
+  }
   json gap = {{"label", main.run.Label()},
               {"folds", per_fold},
               {"training_seeds", config.training.AllSeeds()}};
   for (auto& [model, scores] : by_model) gap[model] = CombineScores(scores, config);
   AppendClaims(gap,
-               {{"trained_on_recorded", "trained_on_synthetic"},
+               {{"ensemble_trained_on_synthetic", "trained_on_synthetic"},
+                {"trained_on_recorded", "trained_on_synthetic"},
                 {"trained_on_synthetic", "ballistic"},
                 {"pretrained_synthetic_finetuned_recorded", "trained_on_recorded"},
                 {"trained_on_synthetic_plus_recorded", "trained_on_recorded"},
@@ -178,6 +193,7 @@ void AddPauseRows(const StageContext& context, const std::vector<StageOutput>& p
   AppendClaims(*gap,
                {{single, "trained_on_recorded"},
                 {"ensemble_pause_pretrained_finetuned", "ensemble_trained_on_recorded"},
+                {"ensemble_trained_on_recorded", "ensemble_trained_on_synthetic"},
                 {paused, "trained_on_synthetic"},
                 {"trained_on_recorded", paused},
                 {paused, "ballistic"}},

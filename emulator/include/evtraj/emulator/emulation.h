@@ -13,6 +13,7 @@
 #include "evtraj/emulator/clock_jitter.h"
 #include "evtraj/emulator/pixel_model.h"
 #include "evtraj/emulator/renderer.h"
+#include "evtraj/emulator/threshold_spread.h"
 #include "evtraj/scene/ground_truth.h"
 #include "evtraj/scene/scene.h"
 
@@ -48,6 +49,8 @@ struct EmulationOptions {
   PixelModelOptions pixel;
   // The recording system's timestamp error, applied to the pixel model's events (off by default).
   ClockJitterOptions clock_jitter;
+  // Per-trajectory contrast thresholds drawn around pixel's (off by default).
+  ThresholdSpreadOptions threshold_spread;
   // For benchmarks and tests: render every frame whole and step every pixel with the
   // full-frame pixel model (the path before region rendering and the sparse model). The same
   // events. Default false.
@@ -64,6 +67,10 @@ struct EmulatedTrajectory {
   int64_t t_begin_us = 0;
   int64_t t_end_us = 0;
   int64_t frames = 0;
+  // The contrast thresholds this trajectory was emulated with (pixel's, or threshold_spread's
+  // draw).
+  double on_threshold = 0;
+  double off_threshold = 0;
 };
 
 // Renders the trajectory from its first to its last ground-truth time and runs the pixel

@@ -76,8 +76,10 @@ inline void from_json(const nlohmann::json& j, PixelModelOptions& o) {
   o.shot_noise_bright_factor = j.value("shot_noise_bright_factor", d.shot_noise_bright_factor);
 }
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(ClockJitterOptions, sigma_us, correlation_us)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(ThresholdSpreadOptions, log_sigma,
+                                                polarity_log_sigma)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(EmulationOptions, renderer, timing, pixel,
-                                                clock_jitter)
+                                                clock_jitter, threshold_spread)
 }  // namespace evtraj::emulator
 
 namespace evtraj::study {
