@@ -15,6 +15,7 @@
 #include "evtraj/core/util/error.h"
 #include "evtraj/emulator/emulation.h"
 #include "test_scene.h"
+#include "validate_message.h"
 
 namespace evtraj::emulator {
 namespace {
@@ -84,14 +85,7 @@ TEST(ClockJitter, SameSeedSameEventsOtherSeedOtherTimesAndZeroIsOff) {
 }
 
 TEST(ClockJitter, OutOfRangeOptionsAreErrorsNamingTheField) {
-  auto message = [](ClockJitterOptions o) {
-    try {
-      o.Validate();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
+  auto message = [](const ClockJitterOptions& o) { return testing::ValidateMessage(o); };
   EXPECT_NE(message({.sigma_us = -1}).find("sigma_us"), std::string::npos);
   EXPECT_NE(message({.sigma_us = NAN}).find("sigma_us"), std::string::npos);
   EXPECT_NE(message({.sigma_us = 10, .correlation_us = 0}).find("correlation_us"),

@@ -13,6 +13,7 @@
 #include "evtraj/core/util/rng.h"
 #include "evtraj/emulator/emulation.h"
 #include "test_scene.h"
+#include "validate_message.h"
 
 namespace evtraj::emulator {
 namespace {
@@ -71,14 +72,7 @@ TEST(ThresholdSpread, DrawsFollowTheirLogNormals) {
 }
 
 TEST(ThresholdSpread, OutOfRangeValuesNameTheirField) {
-  auto message = [](ThresholdSpreadOptions o) {
-    try {
-      o.Validate();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string();
-  };
+  auto message = [](const ThresholdSpreadOptions& o) { return testing::ValidateMessage(o); };
   EXPECT_NE(message({.log_sigma = -0.1}).find("log_sigma"), std::string::npos);
   EXPECT_NE(message({.log_sigma = NAN}).find("log_sigma"), std::string::npos);
   EXPECT_NE(message({.polarity_log_sigma = 3}).find("polarity_log_sigma"), std::string::npos);
