@@ -280,6 +280,30 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
               std::sqrt((a * a + b * b) / 2) + 1e-9)
         << "fold " << k;
   }
+  // Real to sim: each (seed, fold)'s recorded-only model on the synthetic test throws, beside
+  // each seed's synthetic-only model on the same throws, which is the main run's test score of
+  // that model, once per fold; the two rows differ and are compared throw by throw.
+  const json& main_test = two["runs"][two["main_run"].get<std::string>()]["test"]["lstm"];
+  const json& synthetic_on_synthetic = g2["trained_on_synthetic_on_synthetic_test"];
+  const json& recorded_on_synthetic = g2["trained_on_recorded_on_synthetic_test"];
+  ASSERT_TRUE(finite_positive(synthetic_on_synthetic));
+  ASSERT_TRUE(finite_positive(recorded_on_synthetic));
+  EXPECT_EQ(synthetic_on_synthetic["evaluations"], 2 * folds);
+  EXPECT_EQ(recorded_on_synthetic["evaluations"], 2 * folds);
+  EXPECT_NEAR(synthetic_on_synthetic["spatial_rmse_px"].get<double>(),
+              main_test["spatial_rmse_px"].get<double>(), 1e-9);
+  EXPECT_EQ(recorded_on_synthetic["per_throw"]["spatial"]["ids"],
+            synthetic_on_synthetic["per_throw"]["spatial"]["ids"]);
+  EXPECT_NE(recorded_on_synthetic["spatial_rmse_px"], synthetic_on_synthetic["spatial_rmse_px"]);
+  bool real_to_sim = false;
+  for (const json& c : two["comparisons"])
+    real_to_sim |= c["name"] ==
+                   "synthetic test (real to sim): trained_on_synthetic_on_synthetic_test vs "
+                   "trained_on_recorded_on_synthetic_test";
+  EXPECT_TRUE(real_to_sim);
+  EXPECT_NE(ReadFile(options.results_dir / "report.md")
+                .find("| real to sim: trained on recorded, on the synthetic test throws |"),
+            std::string::npos);
   // the recorded Fig. 5a runs, too
   for (const auto& [label, run] : two["recorded_fig5a"].items()) {
     EXPECT_EQ(run["test"]["lstm"]["evaluations"], 2 * folds) << label;

@@ -593,6 +593,10 @@ void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
         {"ensemble_trained_on_recorded", "trained on recorded, mean of the training seeds' models"},
         {"ensemble_pause_pretrained_finetuned",
          "synthetic pretrain with tracker pauses → recorded fine-tune, mean over the seeds"},
+        {"trained_on_recorded_on_synthetic_test",
+         "real to sim: trained on recorded, on the synthetic test throws"},
+        {"trained_on_synthetic_on_synthetic_test",
+         "trained on synthetic, on the same synthetic test throws"},
         {"constant_velocity", "constant velocity (no training)"},
         {"ballistic", "ballistic + bounce (fitted on the fold's recorded training throws)"}};
     for (const auto& [key, name] : models) {

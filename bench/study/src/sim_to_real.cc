@@ -113,6 +113,30 @@ json SimToReal(const StageContext& context, const std::vector<StageOutput>& synt
     }
     if (!scores.empty()) by_model["ensemble_trained_on_synthetic"] = std::move(scores);
   }
+  // Real to sim, the other direction: each (seed, fold)'s recorded-only model on the main run's
+  // synthetic test throws, beside the seed's synthetic-only model on the same throws (once per
+  // fold too, so the two rows weigh the same and pair by throw). A recorded-only model as good
+  // on them as on its own recorded test throws says the synthetic throws lie inside what it
+  // learned; the gap to the synthetic-only model is what that model knows of the synthetic world
+  // alone. Prediction only, no stage.
+  if (main.synthetic.test.size() > 0) {
+    const WindowSet& test = main.synthetic.test;
+    std::vector<Seq2SeqModel> synthetic_models;
+    for (const StageOutput& s : synthetic_runs)
+      synthetic_models.push_back(LoadModel(s.dir / "model"));
+    for (json& brief : per_fold) {
+      const int k = brief["fold"].get<int>();
+      for (size_t j = 0; j < seeds.size(); ++j) {
+        const StageOutput fold =
+            RecordedStage(seeds[j]->context, synthetic_runs[j], recorded_hash, main, k);
+        const Seq2SeqModel recorded_only = LoadModel(fold.dir / "model");
+        by_model["trained_on_recorded_on_synthetic_test"].push_back(
+            ScoreJson(config, test, PredictWindows(recorded_only, test)));
+        by_model["trained_on_synthetic_on_synthetic_test"].push_back(
+            ScoreJson(config, test, PredictWindows(synthetic_models[j], test)));
+      }
+    }
+  }
   json gap = {{"label", main.run.Label()},
               {"folds", per_fold},
               {"training_seeds", config.training.AllSeeds()}};
@@ -125,6 +149,13 @@ json SimToReal(const StageContext& context, const std::vector<StageOutput>& synt
                 {"trained_on_synthetic_plus_recorded", "trained_on_recorded"},
                 {"trained_on_recorded", "ballistic"}},
                config, comparisons);
+  // on synthetic throws: not a "recorded (k-fold)" claim (no recorded holdout subset applies)
+  const char* real_to_sim[] = {"trained_on_synthetic_on_synthetic_test",
+                               "trained_on_recorded_on_synthetic_test"};
+  if (gap.contains(real_to_sim[0]))
+    comparisons->push_back(Compare(
+        std::string("synthetic test (real to sim): ") + real_to_sim[0] + " vs " + real_to_sim[1],
+        real_to_sim[0], gap[real_to_sim[0]], real_to_sim[1], gap[real_to_sim[1]], config));
   return gap;
 }
 
