@@ -39,6 +39,59 @@ TEST(TrackFidelity, BounceLineAndArcGravityDoNotDependOnTheStartTime) {
   }
 }
 
+// A complete arc between two bounces whose rising half has image gravity g_rise and horizontal
+// speed u_rise and whose falling half has g_fall and u_fall (position continuous at the apex, at
+// t = 0.25 s), with a falling lead-in to the first bounce (t = 0) and a rising lead-out from the
+// second: the half-arc ratios are the ratios put in, each half a pure parabola and line.
+Track ArcWithHalves(double g_rise, double g_fall, double u_rise, double u_fall) {
+  Track t;
+  const double line = 138, ta = 0.25;
+  const double h_rise = 0.5 * g_rise * ta * ta;          // apex height over the line
+  const double t_fall = std::sqrt(2 * h_rise / g_fall);  // apex to the second bounce
+  const double t1 = ta + t_fall;                         // the second bounce
+  const double lead = 0.2, end = t1 + 0.2;
+  for (int64_t us = 0; us * 1e-6 <= lead + end; us += 4000) {
+    const double s = us * 1e-6 - lead;  // 0 at the first bounce
+    double v, u;
+    if (s < 0) {  // falling into the first bounce
+      v = line + g_rise * ta * s + 0.5 * g_rise * s * s;
+      u = 250 - u_rise * s;
+    } else if (s < ta) {
+      v = line - h_rise + 0.5 * g_rise * (s - ta) * (s - ta);
+      u = 250 - u_rise * s;
+    } else if (s < t1) {
+      v = line - h_rise + 0.5 * g_fall * (s - ta) * (s - ta);
+      u = 250 - u_rise * ta - u_fall * (s - ta);
+    } else {  // rising out of the second bounce
+      const double r = s - t1;
+      v = line - g_fall * t_fall * r + 0.5 * g_fall * r * r;
+      u = 250 - u_rise * ta - u_fall * (s - ta);
+    }
+    t.push_back({us, u, v});
+  }
+  return t;
+}
+
+TEST(TrackFidelity, ArcHalvesGiveTheFallingOverRisingGravityAndSpeed) {
+  // equal halves: both ratios 1
+  TrajectoryFidelity f = MeasureFidelity(ArcWithHalves(2300, 2300, 400, 400));
+  EXPECT_EQ(f.bounces, 2);
+  ASSERT_EQ(f.fall_rise_gravity.size(), 1u);
+  EXPECT_NEAR(f.fall_rise_gravity[0], 1.0, 1e-6);
+  ASSERT_EQ(f.fall_rise_u_speed.size(), 1u);
+  EXPECT_NEAR(f.fall_rise_u_speed[0], 1.0, 1e-6);
+  // a falling half 30 % less curved and 10 % slower across the image (the apex sample, 2 ms
+  // from the apex, lies on one half's curve and is fitted with both: 1e-4 off)
+  f = MeasureFidelity(ArcWithHalves(2600, 1820, 420, 378));
+  ASSERT_EQ(f.fall_rise_gravity.size(), 1u);
+  EXPECT_NEAR(f.fall_rise_gravity[0], 0.7, 1e-3);
+  EXPECT_NEAR(f.fall_rise_u_speed[0], 0.9, 1e-3);
+  // an arc too short for two 60 ms halves once 45 ms are left out at each bounce: none
+  TrajectoryFidelityOptions o;
+  o.min_half_arc_us = 300'000;
+  EXPECT_TRUE(MeasureFidelity(ArcWithHalves(2300, 2300, 400, 400), o).fall_rise_gravity.empty());
+}
+
 // A straight flight at 500 px/s along u, a point every 4 ms, with the stamps or the positions
 // across the motion noisy: the timing jitter sees the first and not the second.
 TEST(TrackFidelity, TimingJitterIsTheStampNoiseAlongTheMotion) {

@@ -47,8 +47,8 @@ json FidelityRow(const std::string& name, const std::string& unit,
 json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track>& recorded,
                        double d_px) {
   struct Set {
-    std::vector<double> duration, bounces, line, gravity, apex, jitter, timing, raw_rate,
-        raw_spacing, pause;
+    std::vector<double> duration, bounces, line, gravity, apex, fall_rise, fall_rise_u, jitter,
+        timing, raw_rate, raw_spacing, pause;
     std::map<std::string, std::vector<double>> spacing, cv, rate;
   };
   const double d = d_px;
@@ -62,6 +62,9 @@ json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track
       s.line.push_back(f.bounce_line_px);
       s.gravity.insert(s.gravity.end(), f.gravity_pxps2.begin(), f.gravity_pxps2.end());
       s.apex.insert(s.apex.end(), f.apex_ratio.begin(), f.apex_ratio.end());
+      s.fall_rise.insert(s.fall_rise.end(), f.fall_rise_gravity.begin(), f.fall_rise_gravity.end());
+      s.fall_rise_u.insert(s.fall_rise_u.end(), f.fall_rise_u_speed.begin(),
+                           f.fall_rise_u_speed.end());
       s.jitter.push_back(f.jitter_px);
       s.timing.push_back(f.timing_jitter_px);
       s.raw_rate.push_back(f.rate_hz);
@@ -99,6 +102,12 @@ json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track
                              "image-plane gravity: depth of the throws and focal length"));
   rows.push_back(FidelityRow("apex ratio", "", a.apex, b.apex,
                              "restitution spread per bounce (spin, ball and table variation)"));
+  rows.push_back(FidelityRow(
+      "arc gravity, falling / rising half (45 ms from the bounces)", "", a.fall_rise, b.fall_rise,
+      "a vertical bias that follows the direction of motion (the tracker's mean towards the "
+      "ball's leading edge: ON/OFF imbalance), or drag if the horizontal speed row differs too"));
+  rows.push_back(FidelityRow("horizontal speed, falling / rising half", "", a.fall_rise_u,
+                             b.fall_rise_u, "drag, or the throws' motion in depth (perspective)"));
   rows.push_back(FidelityRow("jitter (9-point Savitzky-Golay residual)", "px", a.jitter, b.jitter,
                              "tracker noise: event density and the tracker's queue length"));
   rows.push_back(FidelityRow("timing jitter (along the motion, about u(t), v(t) quadratics)", "px",

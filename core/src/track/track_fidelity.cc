@@ -59,6 +59,51 @@ double AlongMotionResidual(const Track& t, size_t lo, size_t hi) {
   return std::isfinite(rms) ? rms : kNaN;
 }
 
+// Least-squares slope of u(t) over points [lo, hi), px/s; NaN when ill-posed.
+double LineSlopeU(const Track& t, size_t lo, size_t hi) {
+  const size_t n = hi - lo;
+  if (n < 2) return kNaN;
+  Eigen::MatrixXd a(n, 2);
+  Eigen::VectorXd y(n);
+  for (size_t i = 0; i < n; ++i) {
+    a(i, 0) = 1;
+    a(i, 1) = (t[lo + i].t_us - t[lo].t_us) * 1e-6;
+    y(i) = t[lo + i].u_px;
+  }
+  const Eigen::Vector2d x = a.colPivHouseholderQr().solve(y);
+  return std::isfinite(x(1)) ? x(1) : kNaN;
+}
+
+// The falling / rising half ratios of the complete arc between bounce instants b0 < b1 (µs),
+// appended to `f` when both halves are long enough.
+void MeasureArcHalves(const Track& t, int64_t b0, int64_t b1, const TrajectoryFidelityOptions& o,
+                      TrajectoryFidelity* f) {
+  auto first_at = [&](int64_t us) {
+    return static_cast<size_t>(
+        std::lower_bound(t.begin(), t.end(), us,
+                         [](const TrackPoint& p, int64_t x) { return p.t_us < x; }) -
+        t.begin());
+  };
+  const size_t lo = first_at(b0 + o.half_arc_skip_us);
+  const size_t hi = first_at(b1 - o.half_arc_skip_us + 1);
+  if (hi <= lo + 2) return;
+  size_t top = lo;  // the apex: the highest point in the image
+  for (size_t i = lo; i < hi; ++i)
+    if (t[i].v_px < t[top].v_px) top = i;
+  auto long_enough = [&](size_t a, size_t b) {
+    return static_cast<int>(b - a) >= o.min_arc_points &&
+           t[b - 1].t_us - t[a].t_us >= o.min_half_arc_us;
+  };
+  // the apex point belongs to both halves
+  if (!long_enough(lo, top + 1) || !long_enough(top, hi)) return;
+  const double rise = ParabolaCurvature(t, lo, top + 1), fall = ParabolaCurvature(t, top, hi);
+  if (std::isfinite(rise) && std::isfinite(fall) && rise > 0)
+    f->fall_rise_gravity.push_back(fall / rise);
+  const double u_rise = LineSlopeU(t, lo, top + 1), u_fall = LineSlopeU(t, top, hi);
+  if (std::isfinite(u_rise) && std::isfinite(u_fall) && u_rise != 0)
+    f->fall_rise_u_speed.push_back(std::abs(u_fall / u_rise));
+}
+
 }  // namespace
 
 TrajectoryFidelity MeasureFidelity(const Track& track, const TrajectoryFidelityOptions& o) {
@@ -125,6 +170,8 @@ TrajectoryFidelity MeasureFidelity(const Track& track, const TrajectoryFidelityO
       f.apex_ratio.push_back(apex / previous_apex);
     previous_apex = apex;
   }
+  for (size_t k = 0; k + 1 < bounce_us.size(); ++k)
+    MeasureArcHalves(track, bounce_us[k], bounce_us[k + 1], o, &f);
   std::vector<double> timing;
   const auto w = static_cast<size_t>(o.timing_window);
   for (size_t lo = 0; w >= 4 && lo + w <= track.size(); lo += w / 2) {

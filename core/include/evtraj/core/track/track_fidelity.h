@@ -24,6 +24,11 @@ struct TrajectoryFidelityOptions {
   // timing_max_span_us and no bounce.
   int timing_window = 20;
   int64_t timing_max_span_us = 120'000;
+  // Arc halves: each complete arc's rising and falling half (split at its apex), without the
+  // points within half_arc_skip_us of either bounce (the tracker's corner transients), fitted when
+  // a half spans at least min_half_arc_us and min_arc_points.
+  int64_t half_arc_skip_us = 45'000;
+  int64_t min_half_arc_us = 60'000;
 };
 
 struct TrajectoryFidelity {
@@ -36,6 +41,12 @@ struct TrajectoryFidelity {
   // Apex height above the bounce line of each complete arc (between two bounces) over that of the
   // arc before it.
   std::vector<double> apex_ratio;
+  // Per complete arc: the falling half's image gravity over the rising half's (a parabola v(t)
+  // each), and the falling half's mean horizontal image speed |du/dt| over the rising half's (a
+  // line u(t) each). Perspective alone puts both below 1 for a throw moving away from the camera;
+  // drag lowers both; a vertical bias that follows the direction of motion lowers the first only.
+  std::vector<double> fall_rise_gravity;
+  std::vector<double> fall_rise_u_speed;
   // RMS Savitzky–Golay residual, px (NaN for too short a track).
   double jitter_px = 0;
   // Along the motion, the RMS scatter of the points about quadratics u(t), v(t) fitted over a
