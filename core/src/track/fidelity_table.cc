@@ -104,8 +104,9 @@ json FidelityTableJson(const std::vector<Track>& tracks, const std::vector<Track
                              "restitution spread per bounce (spin, ball and table variation)"));
   rows.push_back(FidelityRow(
       "arc gravity, falling / rising half (45 ms from the bounces)", "", a.fall_rise, b.fall_rise,
-      "a vertical bias that follows the direction of motion (the tracker's mean towards the "
-      "ball's leading edge: ON/OFF imbalance), or drag if the horizontal speed row differs too"));
+      "a vertical offset that follows the direction of motion: how the sensor sees the ball's "
+      "shaded underside against its background, and its ON/OFF balance (drag only if the "
+      "horizontal speed row differs too)"));
   rows.push_back(FidelityRow("horizontal speed, falling / rising half", "", a.fall_rise_u,
                              b.fall_rise_u, "drag, or the throws' motion in depth (perspective)"));
   rows.push_back(FidelityRow("jitter (9-point Savitzky-Golay residual)", "px", a.jitter, b.jitter,
