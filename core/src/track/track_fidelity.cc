@@ -15,22 +15,25 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Least-squares parabola v = a + b s + c s^2 over points [lo, hi) (s in seconds from the
-// first); returns c, or NaN when ill-posed.
-double ParabolaCurvature(const Track& t, size_t lo, size_t hi) {
+// Least-squares polynomial of `degree` in s (seconds from point lo) fitted to u (of_u) or v over
+// points [lo, hi); returns its s^degree coefficient, or NaN when ill-posed.
+double LeadingCoefficient(const Track& t, size_t lo, size_t hi, int degree, bool of_u) {
   const size_t n = hi - lo;
-  if (n < 3) return kNaN;
-  Eigen::MatrixXd a(n, 3);
+  if (n < static_cast<size_t>(degree) + 1) return kNaN;
+  Eigen::MatrixXd a(n, degree + 1);
   Eigen::VectorXd y(n);
   for (size_t i = 0; i < n; ++i) {
     const double s = (t[lo + i].t_us - t[lo].t_us) * 1e-6;
-    a(i, 0) = 1;
-    a(i, 1) = s;
-    a(i, 2) = s * s;
-    y(i) = t[lo + i].v_px;
+    for (int k = 0; k <= degree; ++k) a(i, k) = std::pow(s, k);
+    y(i) = of_u ? t[lo + i].u_px : t[lo + i].v_px;
   }
-  const Eigen::Vector3d x = a.colPivHouseholderQr().solve(y);
-  return std::isfinite(x(2)) ? x(2) : kNaN;
+  const Eigen::VectorXd x = a.colPivHouseholderQr().solve(y);
+  return std::isfinite(x(degree)) ? x(degree) : kNaN;
+}
+
+// The parabola v = a + b s + c s^2: c.
+double ParabolaCurvature(const Track& t, size_t lo, size_t hi) {
+  return LeadingCoefficient(t, lo, hi, 2, false);
 }
 
 // Along-motion RMS residual of quadratics u(t), v(t) over points [lo, hi) (the direction from
@@ -59,21 +62,6 @@ double AlongMotionResidual(const Track& t, size_t lo, size_t hi) {
   return std::isfinite(rms) ? rms : kNaN;
 }
 
-// Least-squares slope of u(t) over points [lo, hi), px/s; NaN when ill-posed.
-double LineSlopeU(const Track& t, size_t lo, size_t hi) {
-  const size_t n = hi - lo;
-  if (n < 2) return kNaN;
-  Eigen::MatrixXd a(n, 2);
-  Eigen::VectorXd y(n);
-  for (size_t i = 0; i < n; ++i) {
-    a(i, 0) = 1;
-    a(i, 1) = (t[lo + i].t_us - t[lo].t_us) * 1e-6;
-    y(i) = t[lo + i].u_px;
-  }
-  const Eigen::Vector2d x = a.colPivHouseholderQr().solve(y);
-  return std::isfinite(x(1)) ? x(1) : kNaN;
-}
-
 // The falling / rising half ratios of the complete arc between bounce instants b0 < b1 (µs),
 // appended to `f` when both halves are long enough.
 void MeasureArcHalves(const Track& t, int64_t b0, int64_t b1, const TrajectoryFidelityOptions& o,
@@ -99,7 +87,8 @@ void MeasureArcHalves(const Track& t, int64_t b0, int64_t b1, const TrajectoryFi
   const double rise = ParabolaCurvature(t, lo, top + 1), fall = ParabolaCurvature(t, top, hi);
   if (std::isfinite(rise) && std::isfinite(fall) && rise > 0)
     f->fall_rise_gravity.push_back(fall / rise);
-  const double u_rise = LineSlopeU(t, lo, top + 1), u_fall = LineSlopeU(t, top, hi);
+  const double u_rise = LeadingCoefficient(t, lo, top + 1, 1, true),
+               u_fall = LeadingCoefficient(t, top, hi, 1, true);
   if (std::isfinite(u_rise) && std::isfinite(u_fall) && u_rise != 0)
     f->fall_rise_u_speed.push_back(std::abs(u_fall / u_rise));
 }
