@@ -233,12 +233,15 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
             main_recorded["lstm"]["spatial_rmse_px"]);
   EXPECT_FALSE(
       r["runs"][r["main_run"].get<std::string>()]["recorded"].contains("lstm_tracker_pauses"));
-  bool compared = false;
-  for (const json& c : p["comparisons"])
-    compared |= c["name"] ==
-                "recorded (k-fold): trained_on_synthetic_with_pauses vs "
-                "trained_on_synthetic";
-  EXPECT_TRUE(compared);
+  // whether study `r` made the comparison called `name`
+  auto compared = [](const json& r, const std::string& name) {
+    for (const json& c : r["comparisons"])
+      if (c["name"] == name) return true;
+    return false;
+  };
+  EXPECT_TRUE(compared(p,
+                       "recorded (k-fold): trained_on_synthetic_with_pauses vs "
+                       "trained_on_synthetic"));
   EXPECT_NE(
       ReadFile(options.results_dir / "report.md").find("trained on synthetic with tracker pauses"),
       std::string::npos);
@@ -295,12 +298,9 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EXPECT_EQ(recorded_on_synthetic["per_throw"]["spatial"]["ids"],
             synthetic_on_synthetic["per_throw"]["spatial"]["ids"]);
   EXPECT_NE(recorded_on_synthetic["spatial_rmse_px"], synthetic_on_synthetic["spatial_rmse_px"]);
-  bool real_to_sim = false;
-  for (const json& c : two["comparisons"])
-    real_to_sim |= c["name"] ==
-                   "synthetic test (real to sim): trained_on_synthetic_on_synthetic_test vs "
-                   "trained_on_recorded_on_synthetic_test";
-  EXPECT_TRUE(real_to_sim);
+  EXPECT_TRUE(compared(two,
+                       "synthetic test (real to sim): trained_on_synthetic_on_synthetic_test vs "
+                       "trained_on_recorded_on_synthetic_test"));
   EXPECT_NE(ReadFile(options.results_dir / "report.md")
                 .find("| real to sim: trained on recorded, on the synthetic test throws |"),
             std::string::npos);
