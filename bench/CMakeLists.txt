@@ -96,6 +96,7 @@ add_library(evtraj_study_driver
   study/src/endpoint_stages.cc
   study/src/endpoint_report.cc
   study/src/fidelity_diagnosis.cc
+  study/src/excess_by_throw.cc
   study/src/tracker_bias_apply.cc
 )
 add_library(evtraj::study_driver ALIAS evtraj_study_driver)

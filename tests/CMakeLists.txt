@@ -170,6 +170,8 @@ add_dependencies(bench_open_bench_test evtraj evtraj_example_const_accel)
 
 # The fidelity table's diagnoses (issue 13): analytic tracks with known causes.
 evtraj_test(bench/fidelity_diagnosis LIBS evtraj::study_driver)
+# Which recorded throws the synthetic-only model loses on: rank statistics against closed forms.
+evtraj_test(bench/excess_by_throw LIBS evtraj::study_driver)
 
 # issue 15: the region path writes the reference path's events
 evtraj_test(emulator/identical_events LIBS evtraj::emulator evtraj::sim)

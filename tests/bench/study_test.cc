@@ -304,6 +304,23 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EXPECT_NE(ReadFile(options.results_dir / "report.md")
                 .find("| real to sim: trained on recorded, on the synthetic test throws |"),
             std::string::npos);
+  // Which recorded throws the synthetic-only model loses on: over the throws both rows scored,
+  // each row's association counts the throws that have the statistic (a duration every one).
+  const json& excess = g2["excess_by_throw"];
+  const size_t scored = g2["trained_on_synthetic"]["per_throw"]["spatial"]["ids"].size();
+  EXPECT_EQ(excess["a"], "trained_on_synthetic");
+  EXPECT_EQ(excess["throws"], scored);
+  ASSERT_GE(excess["rows"].size(), 10u);
+  EXPECT_EQ(excess["rows"][0]["statistic"], "duration");
+  EXPECT_EQ(excess["rows"][0]["value"]["throws"], scored);
+  for (const json& row : excess["rows"]) {
+    if (!row["value"]["rho"].is_null()) {
+      EXPECT_LE(std::abs(row["value"]["rho"].get<double>()), 1.0) << row["statistic"];
+    }
+  }
+  EXPECT_NE(ReadFile(options.results_dir / "report.md")
+                .find("### Which recorded throws the synthetic-only model loses on"),
+            std::string::npos);
   // the recorded Fig. 5a runs, too
   for (const auto& [label, run] : two["recorded_fig5a"].items()) {
     EXPECT_EQ(run["test"]["lstm"]["evaluations"], 2 * folds) << label;

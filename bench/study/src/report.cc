@@ -549,6 +549,36 @@ void TrackingLossesMarkdown(const StudyResults& results, std::ostringstream& md)
   md << " (flips not counted).\n\n";
 }
 
+// Which recorded throws the synthetic-only model loses on, by per-throw statistic.
+void ExcessByThrowMarkdown(const BenchConfig& config, const ExcessByThrowResult& e,
+                           std::ostringstream& md) {
+  if (e.rows.empty()) return;
+  const double alpha = config.statistics.alpha;
+  md << "### Which recorded throws the synthetic-only model loses on\n\n"
+     << "Over the " << e.throws << " recorded throws scored, Spearman's ρ of each per-throw "
+     << "statistic with log(`" << e.a << "` RMSE / `" << e.b << "` RMSE), both out of fold; "
+     << "\"distance\" is the throw's distance from the synthetic tracks' median of the "
+        "statistic. A fidelity mismatch that costs transfer shows as a positive ρ of the "
+        "distance; one that does not, as none, however low its KS p. In brackets the "
+     << Fmt(100 * config.statistics.level, 0)
+     << " % bootstrap interval over throws; p: permutation, Holm-adjusted over the table "
+        "(bold below "
+     << Fmt(alpha, 2) << ").\n\n"
+     << "| statistic | throws | synthetic median | ρ of the value | p | ρ of the distance | p "
+        "|\n|---|---|---|---|---|---|---|\n";
+  auto cell = [&](const ThrowAssociationResult& a) {
+    if (!std::isfinite(a.rho)) return std::string("– | –");
+    const std::string p = Fmt(a.p_holm, 3);
+    return Fmt(a.rho, 2) + " [" + Fmt(a.ci_low, 2) + ", " + Fmt(a.ci_high, 2) + "] | " +
+           (a.p_holm < alpha ? "**" + p + "**" : p);
+  };
+  for (const ExcessRowResult& row : e.rows)
+    md << "| " << row.statistic << (row.unit.empty() ? "" : " (" + row.unit + ")") << " | "
+       << row.value.throws << " | " << Fmt(row.synthetic_median, 3) << " | " << cell(row.value)
+       << " | " << cell(row.distance) << " |\n";
+  md << "\n";
+}
+
 // Sim-to-real over the recorded folds.
 void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
                        std::ostringstream& md) {
@@ -622,6 +652,7 @@ void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
          << rates << ".\n";
     }
     md << "\n";
+    ExcessByThrowMarkdown(config, gap.excess_by_throw, md);
   }
 }
 

@@ -30,6 +30,7 @@
 #include "evtraj/core/util/quantile.h"
 #include "evtraj/study/code_hash.h"
 #include "evtraj/study/compare_rows.h"
+#include "evtraj/study/excess_by_throw.h"
 #include "evtraj/study/fidelity_diagnosis.h"
 #include "pause_pretrain.h"
 #include "report.h"
@@ -219,6 +220,22 @@ void DescribeTracks(const BenchConfig& config, const std::vector<Track>& tracks,
     // beside each failing row, which effect the data point at (fidelity_diagnosis.h)
     AddFidelityDiagnosis(tracks, recorded, &(*results)["fidelity"]);
   }
+}
+
+// Which recorded throws the synthetic-only model loses on against the recorded-only one, by
+// per-throw statistic (excess_by_throw.h): whether a fidelity row's mismatch costs transfer.
+void AddExcessByThrow(const BenchConfig& config, const std::vector<Track>& tracks,
+                      const std::vector<Track>& recorded, json* gap) {
+  const char* a = "trained_on_synthetic";
+  const char* b = "trained_on_recorded";
+  if (!gap->contains(a) || !gap->contains(b)) return;
+  ThrowExcessOptions o;
+  o.resamples = config.statistics.resamples;
+  o.level = config.statistics.level;
+  o.seed = config.statistics.seed;
+  o.alpha = config.statistics.alpha;
+  (*gap)["excess_by_throw"] = ExcessByThrowJson(
+      tracks, recorded, LogRatioPerThrow((*gap)[a], (*gap)[b], recorded.size()), a, b, o);
 }
 
 // The runs of the sweep: results.json's "runs" and "figures", the first data set's trainings of
@@ -416,6 +433,7 @@ json RunStudy(const BenchConfig& config_in, const StudyOptions& options) {
         SimToReal(first_context, main_trained, recorded_hash, main_windows, &timings, &comparisons);
     AddPauseRows(first_context, paused, main_first, recorded_hash, main_windows,
                  &results["sim_to_real"], &timings, &comparisons);
+    AddExcessByThrow(config, tracks, recorded, &results["sim_to_real"]);
     if (!config.recorded.holdout.empty())
       AddHoldoutComparisons(config, recorded_names, results["sim_to_real"], &comparisons);
     results["recorded_fig5a"] = RecordedSweep(first_context, recorded, recorded_hash, &timings);

@@ -212,6 +212,29 @@ void Read(const Reader& r, SimToRealResult* o, const json& raw) {
   for (const auto& [name, value] : raw.items())
     if (value.is_object() && value.contains("spatial_rmse_px"))
       Read(Reader(value, r.PathOf(name)), &o->models[name]);
+  if (r.Has("excess_by_throw")) {
+    const Reader e = r.Child("excess_by_throw");
+    e.Str("a", &o->excess_by_throw.a);
+    e.Str("b", &o->excess_by_throw.b);
+    e.Integer("throws", &o->excess_by_throw.throws);
+    e.List("rows", &o->excess_by_throw.rows, [](const Reader& c, ExcessRowResult* row) {
+      c.Str("statistic", &row->statistic);
+      c.Str("unit", &row->unit);
+      c.Num("synthetic_median", &row->synthetic_median);
+      auto association = [&](const char* key, ThrowAssociationResult* a) {
+        if (!c.Has(key)) return;
+        const Reader x = c.Child(key);
+        x.Num("rho", &a->rho);
+        x.Num("ci_low", &a->ci_low);
+        x.Num("ci_high", &a->ci_high);
+        x.Num("p", &a->p);
+        x.Num("p_holm", &a->p_holm);
+        x.Integer("throws", &a->throws);
+      };
+      association("value", &row->value);
+      association("distance", &row->distance);
+    });
+  }
 }
 
 void Read(const Reader& r, ComparisonResult* o) {

@@ -145,8 +145,26 @@ struct SimToRealFoldResult {
   double finetune_learning_rate = NAN;          // the first seed's; NAN: no fine-tuning
   std::vector<double> finetune_learning_rates;  // one per training seed (empty: one seed)
 };
+// sim_to_real.excess_by_throw (excess_by_throw.h): per statistic, the rank association of the
+// recorded throws' value, and of its distance from the synthetic median, with log(A / B).
+struct ThrowAssociationResult {
+  double rho = NAN, ci_low = NAN, ci_high = NAN, p = NAN, p_holm = NAN;
+  int throws = 0;
+};
+struct ExcessRowResult {
+  std::string statistic;
+  std::string unit;
+  double synthetic_median = NAN;
+  ThrowAssociationResult value, distance;
+};
+struct ExcessByThrowResult {
+  std::string a, b;
+  int throws = 0;
+  std::vector<ExcessRowResult> rows;  // empty: not in the results
+};
 struct SimToRealResult {
   std::string label;
+  ExcessByThrowResult excess_by_throw;
   size_t training_seeds = 1;  // the LSTM rows' seeds (results made before seeds had them: 1)
   std::vector<SimToRealFoldResult> folds;
   std::map<std::string, ScoreResult> models;  // "trained_on_recorded", ..., "ballistic"
