@@ -1,7 +1,9 @@
 // `evtraj compare`: the study's paired comparison of two rows of results files (the same or two
 // studies), on every throw both were scored on or on a list of recorded throws: e.g. a
 // synthetic-only model whose scene was calibrated without a block of throws, on that block,
-// against the recorded-only k-fold (docs/calibration.md, calibration by blocks).
+// against the recorded-only k-fold (docs/calibration.md, calibration by blocks). With --by-throw,
+// also which recorded throws A loses on against B, by per-throw statistic (excess_by_throw.h).
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -9,9 +11,11 @@
 
 #include "app/commands.h"
 #include "evtraj/core/track/recorded.h"
+#include "evtraj/core/track/track.h"
 #include "evtraj/core/util/atomic_file.h"
 #include "evtraj/core/util/error.h"
 #include "evtraj/study/compare_rows.h"
+#include "evtraj/study/excess_by_throw.h"
 
 namespace evtraj::app {
 
@@ -24,6 +28,9 @@ struct CompareArgs {
   std::vector<std::filesystem::path> only;
   std::filesystem::path recorded;
   std::filesystem::path out;
+  bool by_throw = false;
+  std::filesystem::path synthetic_tracks;
+  std::filesystem::path by_throw_out;
 };
 
 std::string Fmt(double x, int digits = 2) {
@@ -36,6 +43,45 @@ std::string Fmt(double x, int digits = 2) {
 std::string RowName(const std::string& pointer) {
   const size_t slash = pointer.find_last_of('/');
   return slash == std::string::npos ? pointer : pointer.substr(slash + 1);
+}
+
+// The excess table of A over B on the recorded throws (their ids: --recorded's sorted names),
+// the distance rows against the median of --synthetic-tracks when given.
+void PrintByThrow(const CompareArgs& a, const nlohmann::json& sa, const nlohmann::json& sb) {
+  EVTRAJ_CHECK(!a.recorded.empty(),
+               "compare: --by-throw needs --recorded DIR, the recorded trajectories the rows "
+               "were scored on (their per-throw statistics)");
+  const std::vector<Track> recorded = ReadRecordedTrajectories(a.recorded);
+  std::vector<Track> synthetic;
+  if (!a.synthetic_tracks.empty()) {
+    EVTRAJ_CHECK(std::filesystem::is_directory(a.synthetic_tracks), "compare: --synthetic-tracks ",
+                 a.synthetic_tracks.string(), ": not a directory of track CSVs");
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(a.synthetic_tracks))
+      if (e.path().extension() == ".csv") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    EVTRAJ_CHECK(!files.empty(), "compare: --synthetic-tracks ", a.synthetic_tracks.string(),
+                 ": no .csv track files");
+    for (const auto& f : files) synthetic.push_back(ReadTrack(f));
+  }
+  const nlohmann::json t = study::ExcessByThrowJson(
+      synthetic, recorded, study::LogRatioPerThrow(sa, sb, recorded.size()), RowName(a.a_row),
+      RowName(a.b_row));
+  if (!a.by_throw_out.empty()) WriteFileAtomic(a.by_throw_out, t.dump(1) + "\n");
+  std::printf("log(A / B) per throw over %d throws, Spearman rho [95 %% interval], Holm p:\n\n",
+              t["throws"].get<int>());
+  std::printf("| statistic | throws | rho of the value | p | rho of the distance from the "
+              "synthetic median | p |\n|---|---|---|---|---|---|\n");
+  auto cell = [](const nlohmann::json& x) {
+    if (x["rho"].is_null()) return std::string("– | –");
+    return Fmt(x["rho"]) + " [" + Fmt(x["ci_low"]) + ", " + Fmt(x["ci_high"]) + "] | " +
+           Fmt(x["p_holm"], 3);
+  };
+  for (const nlohmann::json& row : t["rows"])
+    std::printf("| %s | %d | %s | %s |\n", row["statistic"].get<std::string>().c_str(),
+                row["value"]["throws"].get<int>(), cell(row["value"]).c_str(),
+                cell(row["distance"]).c_str());
+  std::printf("\n");
 }
 
 void RunCompare(const CompareArgs& a) {
@@ -64,6 +110,7 @@ void RunCompare(const CompareArgs& a) {
     // one B per block too: e.g. each block's recorded-only model trained without that block
     if (b_scores.size() > 1) sb = study::JoinScores(b_scores, lists);
   }
+  if (a.by_throw) PrintByThrow(a, sa, sb);
   std::string an = RowName(a.a_row), bn = RowName(a.b_row);
   if (an == bn) an += " (A)", bn += " (B)";
   const nlohmann::json c = study::CompareScores(an, sa, bn, sb);
@@ -118,6 +165,14 @@ void AddCompareCommand(CLI::App& app) {
   cmd->add_option("--recorded", a->recorded,
                   "the recorded trajectories folder both studies read (with --only)");
   cmd->add_option("--out", a->out, "JSON of the comparison");
+  cmd->add_flag("--by-throw", a->by_throw,
+                "also which recorded throws A loses on: Spearman rho of each per-throw statistic "
+                "of the --recorded throws with log(A / B) (excess_by_throw.h)");
+  cmd->add_option("--synthetic-tracks", a->synthetic_tracks,
+                  "--by-throw: a folder of synthetic track CSVs (evtraj track output) whose "
+                  "median of each statistic the distance rows measure from")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--by-throw-out", a->by_throw_out, "--by-throw: JSON of the table");
   cmd->callback([a] { RunCompare(*a); });
 }
 
