@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <utility>
 
 #include "aggregate.h"
 #include "evtraj/core/track/track_fidelity.h"
@@ -53,6 +54,20 @@ double RhoOfFinite(const std::vector<double>& x, const std::vector<double>& y) {
   return x.size() < 3 ? kNaN : Pearson(Ranks(x), Ranks(y));
 }
 
+// The pairs of x and y with both members finite.
+std::pair<std::vector<double>, std::vector<double>> FinitePairs(const std::vector<double>& x,
+                                                                const std::vector<double>& y,
+                                                                const char* who) {
+  EVTRAJ_CHECK(x.size() == y.size(), who, ": ", x.size(), " values against ", y.size());
+  std::pair<std::vector<double>, std::vector<double>> out;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (std::isfinite(x[i]) && std::isfinite(y[i])) {
+      out.first.push_back(x[i]);
+      out.second.push_back(y[i]);
+    }
+  return out;
+}
+
 double MedianOrNaN(std::vector<double> v) {
   std::erase_if(v, [](double x) { return !std::isfinite(x); });
   return v.empty() ? kNaN : Median(v);
@@ -77,26 +92,14 @@ void ThrowExcessOptions::Validate() const {
 }
 
 double SpearmanRho(const std::vector<double>& x, const std::vector<double>& y) {
-  EVTRAJ_CHECK(x.size() == y.size(), "SpearmanRho: ", x.size(), " values against ", y.size());
-  std::vector<double> a, b;
-  for (size_t i = 0; i < x.size(); ++i)
-    if (std::isfinite(x[i]) && std::isfinite(y[i])) {
-      a.push_back(x[i]);
-      b.push_back(y[i]);
-    }
+  const auto [a, b] = FinitePairs(x, y, "SpearmanRho");
   return RhoOfFinite(a, b);
 }
 
 RankAssociation AssociateRanks(const std::vector<double>& x, const std::vector<double>& y,
                                const ThrowExcessOptions& o, uint64_t rng_seed) {
   o.Validate();
-  EVTRAJ_CHECK(x.size() == y.size(), "AssociateRanks: ", x.size(), " values against ", y.size());
-  std::vector<double> a, b;
-  for (size_t i = 0; i < x.size(); ++i)
-    if (std::isfinite(x[i]) && std::isfinite(y[i])) {
-      a.push_back(x[i]);
-      b.push_back(y[i]);
-    }
+  const auto [a, b] = FinitePairs(x, y, "AssociateRanks");
   RankAssociation r;
   r.n = a.size();
   r.rho = RhoOfFinite(a, b);
