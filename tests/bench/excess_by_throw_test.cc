@@ -27,6 +27,8 @@ TEST(SpearmanRho, MatchesTheClosedFormWithoutTiesAndAverageRanksWithTies) {
   EXPECT_NEAR(SpearmanRho({1, NAN, 2, 3, 4}, {4, 0, 3, 2, 1}), -1, 1e-12);
   EXPECT_TRUE(std::isnan(SpearmanRho({1, 2}, {1, 2})));
   EXPECT_TRUE(std::isnan(SpearmanRho({1, 1, 1, 1}, {1, 2, 3, 4})));
+  const RankAssociation constant = AssociateRanks({1, 1, 1, 1}, {1, 2, 3, 4}, {}, 1);
+  EXPECT_TRUE(std::isnan(constant.rho) && std::isnan(constant.p));  // no test, not p = 1
   EXPECT_THROW(SpearmanRho({1, 2, 3}, {1, 2}), Error);
 }
 

@@ -104,7 +104,7 @@ RankAssociation AssociateRanks(const std::vector<double>& x, const std::vector<d
   r.n = a.size();
   r.rho = RhoOfFinite(a, b);
   if (!std::isfinite(r.rho)) {
-    r.rho = r.ci_low = r.ci_high = kNaN;
+    r.rho = r.ci_low = r.ci_high = r.p = kNaN;
     return r;
   }
   Rng rng(rng_seed);
@@ -218,8 +218,8 @@ json ExcessByThrowJson(const std::vector<Track>& synthetic, const std::vector<Tr
     medians.push_back(m);
     value.push_back(AssociateRanks(rec[k].values, excess, o, DeriveSeed(o.seed, 2 * k)));
     distance.push_back(AssociateRanks(d, excess, o, DeriveSeed(o.seed, 2 * k + 1)));
-    p.push_back(std::isfinite(value.back().rho) ? value.back().p : kNaN);
-    p.push_back(std::isfinite(distance.back().rho) ? distance.back().p : kNaN);
+    p.push_back(value.back().p);
+    p.push_back(distance.back().p);
   }
   const std::vector<double> holm = HolmAdjust(p);
   json rows = json::array();

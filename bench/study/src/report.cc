@@ -574,7 +574,9 @@ void ExcessByThrowMarkdown(const BenchConfig& config, const ExcessByThrowResult&
   };
   for (const ExcessRowResult& row : e.rows)
     md << "| " << row.statistic << (row.unit.empty() ? "" : " (" + row.unit + ")") << " | "
-       << row.value.throws << " | " << Fmt(row.synthetic_median, 3) << " | " << cell(row.value)
+       << row.value.throws << " | "
+       << (std::isfinite(row.synthetic_median) ? Fmt(row.synthetic_median, 3) : "–") << " | "
+       << cell(row.value)
        << " | " << cell(row.distance) << " |\n";
   md << "\n";
 }

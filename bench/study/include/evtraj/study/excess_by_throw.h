@@ -43,10 +43,11 @@ struct RankAssociation {
   size_t n = 0;  // finite pairs
   double rho = 0, ci_low = 0, ci_high = 0;
   // Two-sided permutation p: (1 + #{|rho of y permuted| >= |rho|}) / (1 + resamples).
-  double p = 1;
+  double p = 0;
 };
 
-// rho with its interval and p; `rng_seed` seeds both resamplings. NaNs (p 1) below 3 pairs.
+// rho with its interval and p; `rng_seed` seeds both resamplings. All NaN below 3 pairs or with a
+// constant side (no test: left out of a Holm family).
 RankAssociation AssociateRanks(const std::vector<double>& x, const std::vector<double>& y,
                                const ThrowExcessOptions& options, uint64_t rng_seed);
 
