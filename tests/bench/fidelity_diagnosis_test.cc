@@ -247,6 +247,43 @@ TEST(FidelityDiagnosis, GravityTellsAnEntryHookFromDrag) {
   EXPECT_EQ(gt.find("entry arcs"), std::string::npos) << gt;
 }
 
+TEST(FidelityDiagnosis, ArcHalvesWeighTheHorizontalRowAndFindADriftOverTheFileOrder) {
+  // recorded throws whose mean leads the ball along its motion by more and more (2 to 12 px over
+  // the file order): the falling half flattens, the horizontal speed's ratio less
+  const std::vector<Track> synthetic = MakeSet({}, 40, 12);
+  auto leading = [](double u_accel_pxps2) {
+    Rng rng(13);
+    std::vector<Track> out;
+    for (int i = 0; i < 40; ++i) {
+      ImageThrow p;
+      p.v0_px += rng.Uniform(-10, 10);
+      p.speed_pxps *= rng.Uniform(0.95, 1.05);
+      p.lead_px = 2 + 0.25 * i;
+      p.u_accel_pxps2 = u_accel_pxps2;
+      p.noise_across_px = 0.05;
+      out.push_back(MakeTrack(p, rng));
+    }
+    return out;
+  };
+  const std::string row = "arc gravity, falling / rising half (45 ms from the bounces)";
+  const json d = Diagnose(synthetic, leading(0), row);
+  const std::string t = d["text"].get<std::string>();
+  const json& e = d["evidence"];
+  EXPECT_NE(t.find("drifts with the file order"), std::string::npos) << t;
+  EXPECT_LT(e["recorded_drift_per_throw"]["ci_high"].get<double>(), 0);  // flatter later
+  EXPECT_GT(e["falling_rising_gravity"]["difference"].get<double>(), 0.05);
+  EXPECT_GT(e["recorded_covariation"]["rho"].get<double>(), 0.5);
+  const double proportion = e["vertical_over_horizontal_difference"].get<double>();
+  EXPECT_NEAR(proportion,
+              e["falling_rising_gravity"]["difference"].get<double>() /
+                  e["falling_rising_horizontal_speed"]["difference"].get<double>(),
+              1e-9);
+  EXPECT_GT(proportion, 1);  // the lead bends the vertical most
+  // a horizontal deceleration on top (drag's horizontal half) lowers the proportion
+  const json g = Diagnose(synthetic, leading(300), row);
+  EXPECT_LT(g["evidence"]["vertical_over_horizontal_difference"].get<double>(), proportion);
+}
+
 TEST(FidelityDiagnosis, DeterministicAndValidated) {
   ImageThrow slow;
   slow.speed_pxps = 340;

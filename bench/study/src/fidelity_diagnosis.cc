@@ -12,12 +12,14 @@
 #include <optional>
 #include <string>
 
+#include "evtraj/core/track/track_fidelity.h"
 #include "evtraj/core/track/track_shape.h"
 #include "evtraj/core/track/track_stats.h"
 #include "evtraj/core/util/error.h"
 #include "evtraj/core/util/ks_test.h"
 #include "evtraj/core/util/quantile.h"
 #include "evtraj/core/util/rng.h"
+#include "evtraj/study/excess_by_throw.h"
 
 namespace evtraj::study {
 
@@ -624,6 +626,11 @@ TrackMeasure MeasureForDiagnosis(const Track& track, const FidelityDiagnosisOpti
     const std::vector<int64_t> bounces = FindBouncesUs(track);
     m.arcs = MeasureArcs(track, bounces);
     for (int64_t t : bounces) m.bounces.push_back(MeasureBounce(track, t));
+    const TrajectoryFidelity f = MeasureFidelity(track);
+    if (f.fall_rise_gravity.size() == f.fall_rise_u_speed.size()) {
+      m.fall_rise_gravity = f.fall_rise_gravity;
+      m.fall_rise_u_speed = f.fall_rise_u_speed;
+    }
   }
   return m;
 }
@@ -655,6 +662,75 @@ DiagnosisQuantity CompareSamples(const std::vector<double>& synthetic,
   return q;
 }
 
+// The falling half of an arc less curved than the rising one: against the horizontal row (drag
+// and motion in depth lower both alike), their co-variation over the recorded arcs, and the
+// recorded ratio against the throws' file order.
+json DiagnoseArcHalves(const Sets& s, const FidelityDiagnosisOptions& o) {
+  auto arcs = [](const TrackMeasure& m, std::vector<double>* out) {
+    out->insert(out->end(), m.fall_rise_gravity.begin(), m.fall_rise_gravity.end());
+  };
+  auto arcs_u = [](const TrackMeasure& m, std::vector<double>* out) {
+    out->insert(out->end(), m.fall_rise_u_speed.begin(), m.fall_rise_u_speed.end());
+  };
+  const DiagnosisQuantity vertical = Compare(s, arcs, o, o.seed + 61);
+  const DiagnosisQuantity horizontal = Compare(s, arcs_u, o, o.seed + 62);
+  std::vector<double> rv, ru, order;
+  for (size_t i = 0; i < s.recorded.size(); ++i)
+    for (size_t k = 0; k < s.recorded[i].fall_rise_gravity.size(); ++k) {
+      rv.push_back(s.recorded[i].fall_rise_gravity[k]);
+      ru.push_back(s.recorded[i].fall_rise_u_speed[k]);
+      order.push_back(static_cast<double>(i));
+    }
+  ThrowExcessOptions a;
+  a.resamples = o.resamples;
+  a.level = o.level;
+  a.seed = o.seed;
+  a.alpha = o.alpha;
+  const RankAssociation covary = AssociateRanks(rv, ru, a, o.seed + 63);
+  const Slope drift = BootstrapSlope(order, rv, o, o.seed + 64);
+  // drag and motion in depth lower the two rows about alike (docs/calibration.md); a bias of
+  // the tracker's mean along the motion lowers the vertical one most
+  const double proportion = std::abs(horizontal.difference) > 0
+                                ? std::abs(vertical.difference / horizontal.difference)
+                                : kNaN;
+  std::string text = Clause("falling / rising gravity", vertical, "") + "; " +
+                     Clause("horizontal speed", horizontal, "") +
+                     (Differs(horizontal, o.alpha) ? "" : ", which matches") +
+                     (std::isfinite(proportion)
+                          ? ": the vertical ratio differs " + F(proportion, 1) +
+                                " times as much as the horizontal one"
+                          : std::string()) +
+                     " (drag and motion in depth lower both about alike, a tracker mean biased "
+                     "along the motion the vertical most)";
+  if (std::isfinite(covary.rho) && covary.p < o.alpha)
+    text += "; across the recorded arcs the two co-vary (Spearman rho " + F(covary.rho) + " [" +
+            F(covary.ci_low) + ", " + F(covary.ci_high) + "])";
+  if (std::isfinite(drift.ci_low) && (drift.ci_low > 0 || drift.ci_high < 0))
+    text += "; the recorded ratio drifts with the file order, " + F(10 * drift.value, 3) +
+            " per 10 throws [" + F(10 * drift.ci_low, 3) + ", " + F(10 * drift.ci_high, 3) +
+            "]: a property of the recording session (the ball, its lighting, the sensor's "
+            "biases) more than of the throws";
+  text +=
+      "; no emulated effect bends the falling half alone (the ON/OFF balance comes nearest), "
+      "and whether the mismatch costs transfer is the by-throw table's question";
+  return {{"text", text},
+          {"evidence",
+           {{"falling_rising_gravity", QuantityJson(vertical, "")},
+            {"falling_rising_horizontal_speed", QuantityJson(horizontal, "")},
+            {"vertical_over_horizontal_difference", proportion},
+            {"recorded_covariation",
+             {{"rho", covary.rho},
+              {"ci_low", covary.ci_low},
+              {"ci_high", covary.ci_high},
+              {"p", covary.p},
+              {"arcs", covary.n}}},
+            {"recorded_drift_per_throw",
+             {{"unit", "ratio per throw of file order"},
+              {"slope", drift.value},
+              {"ci_low", drift.ci_low},
+              {"ci_high", drift.ci_high}}}}}};
+}
+
 json DiagnoseFidelity(const std::vector<Track>& synthetic, const std::vector<Track>& recorded,
                       const json& table, const FidelityDiagnosisOptions& o) {
   o.Validate();
@@ -681,6 +757,8 @@ json DiagnoseFidelity(const std::vector<Track>& synthetic, const std::vector<Tra
       out[name] = DiagnoseJitter(s, o);
     else if (name == "longest pause")
       out[name] = DiagnosePause(s, o);
+    else if (name.starts_with("arc gravity, falling / rising half"))
+      out[name] = DiagnoseArcHalves(s, o);
   }
   return out;
 }

@@ -19,6 +19,9 @@
 //    a deceleration in complete arcs, perspective/depth as a gravity offset there.
 //  - jitter: the Savitzky–Golay residual split into its component along the motion (spacing and
 //    time granularity of the tracker's output) and across it (position noise of the queue mean).
+//  - arc gravity, falling / rising half: the horizontal row beside it (drag and motion in depth
+//    move both), how the two co-vary across the recorded arcs, and whether the recorded ratio
+//    drifts with the file order (a property of the recording session, not of the physics).
 // Every difference of medians carries a bootstrap interval (seeded: deterministic).
 #pragma once
 
@@ -104,6 +107,10 @@ struct TrackMeasure {
   double jitter_along_px = 0, jitter_across_px = 0;
   std::vector<ArcMeasure> arcs;
   std::vector<BounceMeasure> bounces;
+  // Per complete arc, its falling half over its rising half: image gravity and horizontal speed
+  // (MeasureFidelity's fall_rise_gravity and fall_rise_u_speed; left empty unless both have one
+  // value per arc, so the two pair up).
+  std::vector<double> fall_rise_gravity, fall_rise_u_speed;
 };
 
 // Throws evtraj::Error on an empty track. Thread-safe (pure).
