@@ -64,6 +64,36 @@ TEST(StudyResults, TypedViewHoldsEveryFigureOfTheJson) {
   }
 }
 
+// The default study's by-throw table (sim_to_real.excess_by_throw) comes through typed, NaN for
+// a null (an untested row).
+TEST(StudyResults, TypedViewHoldsTheByThrowTable) {
+  std::ifstream in(std::filesystem::path(EVTRAJ_SOURCE_DIR) / "results/default/results.json");
+  ASSERT_TRUE(in.good());
+  const json raw = json::parse(in);
+  ASSERT_TRUE(raw["sim_to_real"].contains("excess_by_throw"));
+  const json& e = raw["sim_to_real"]["excess_by_throw"];
+  const ExcessByThrowResult& t = ParseStudyResults(raw).sim_to_real.excess_by_throw;
+  EXPECT_EQ(t.a, e["a"].get<std::string>());
+  EXPECT_EQ(t.throws, e["throws"].get<int>());
+  ASSERT_EQ(t.rows.size(), e["rows"].size());
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    const json& row = e["rows"][i];
+    EXPECT_EQ(t.rows[i].statistic, row["statistic"].get<std::string>());
+    for (const char* side : {"value", "distance"}) {
+      const ThrowAssociationResult& a =
+          std::string(side) == "value" ? t.rows[i].value : t.rows[i].distance;
+      EXPECT_EQ(a.throws, row[side]["throws"].get<int>());
+      if (row[side]["rho"].is_null()) {
+        EXPECT_TRUE(std::isnan(a.rho));
+      } else {
+        EXPECT_DOUBLE_EQ(a.rho, row[side]["rho"].get<double>());
+        EXPECT_DOUBLE_EQ(a.p_holm, row[side]["p_holm"].get<double>());
+        EXPECT_GE(a.p_holm, a.p);  // Holm never lowers a p
+      }
+    }
+  }
+}
+
 TEST(StudyResults, WrongTypeIsAnErrorNamingTheField) {
   json raw = CommittedResults();
   const std::string label = raw["main_run"].get<std::string>();
