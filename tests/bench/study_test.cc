@@ -304,6 +304,25 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   EXPECT_NE(ReadFile(options.results_dir / "report.md")
                 .find("| real to sim: trained on recorded, on the synthetic test throws |"),
             std::string::npos);
+  // Along the track: the entry and the rest partition every fold's test windows, and pooled
+  // over both each model's RMSE is its row's pooled RMSE (the same (seed, fold) evaluations).
+  const json& along = g2["along_the_track"];
+  double points = 0;  // every (seed, fold) evaluation's predicted points: windows x w_out x seeds
+  for (const json& n : g2["trained_on_recorded"]["per_throw"]["spatial"]["points"])
+    points += n.get<double>();
+  EXPECT_DOUBLE_EQ(
+      points, static_cast<double>(along["windows"]["entry"].get<int64_t>() +
+                                  along["windows"]["rest"].get<int64_t>()) *
+                  two["config"]["windows"]["w_out"].get<double>() * 2);
+  EXPECT_GT(along["windows"]["entry"].get<int64_t>(), 0);
+  for (const char* row : {"trained_on_recorded", "trained_on_synthetic"}) {
+    EXPECT_NEAR(along["rmse_px"][row]["all"].get<double>(),
+                g2[row]["pooled"]["spatial"]["value"].get<double>(), 1e-9)
+        << row;
+    EXPECT_NE(along["rmse_px"][row]["entry"], along["rmse_px"][row]["rest"]);
+  }
+  EXPECT_NE(ReadFile(options.results_dir / "report.md").find("### Where along the track"),
+            std::string::npos);
   // Which recorded throws the synthetic-only model loses on: over the throws both rows scored,
   // each row's association counts the throws that have the statistic (a duration every one).
   const json& excess = g2["excess_by_throw"];

@@ -549,6 +549,28 @@ void TrackingLossesMarkdown(const StudyResults& results, std::ostringstream& md)
   md << " (flips not counted).\n\n";
 }
 
+// Where along the recorded tracks the synthetic-only model loses: the entry against the rest.
+void AlongTheTrackMarkdown(const AlongTheTrackResult& a, std::ostringstream& md) {
+  if (a.entry_windows_per_track == 0) return;
+  md << "### Where along the track\n\n"
+     << "Pooled spatial RMSE (px) over every (training seed, fold) on the first "
+     << a.entry_windows_per_track
+     << " windows of each recorded track (their input holds the track's start: the hand's "
+        "release and the tracker's acquisition; "
+     << a.entry_windows << " windows) and on the rest (" << a.rest_windows << "). "
+     << "Share of the synthetic-only model's extra squared error in the entry windows: "
+     << Fmt(100 * a.entry_share_of_synthetic_excess, 0) << " %.\n\n"
+     << "| model | entry | rest | all |\n|---|---|---|---|\n";
+  for (const auto& [model, name] : {std::pair<const char*, const char*>{"trained_on_recorded",
+                                                                        "trained on recorded"},
+                                    {"trained_on_synthetic", "trained on synthetic"}}) {
+    if (!a.entry_rmse_px.count(model)) continue;
+    md << "| " << name << " | " << Fmt(a.entry_rmse_px.at(model)) << " | "
+       << Fmt(a.rest_rmse_px.at(model)) << " | " << Fmt(a.all_rmse_px.at(model)) << " |\n";
+  }
+  md << "\n";
+}
+
 // Which recorded throws the synthetic-only model loses on, by per-throw statistic.
 void ExcessByThrowMarkdown(const BenchConfig& config, const ExcessByThrowResult& e,
                            std::ostringstream& md) {
@@ -654,6 +676,7 @@ void SimToRealMarkdown(const BenchConfig& config, const StudyResults& results,
          << rates << ".\n";
     }
     md << "\n";
+    AlongTheTrackMarkdown(gap.along_the_track, md);
     ExcessByThrowMarkdown(config, gap.excess_by_throw, md);
   }
 }

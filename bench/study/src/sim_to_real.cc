@@ -1,9 +1,14 @@
 #include "sim_to_real.h"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <map>
 #include <memory>
+#include <utility>
 
 #include "aggregate.h"
+#include "evtraj/core/learn/metrics.h"
 #include "evtraj/core/learn/model_file.h"
 #include "evtraj/core/learn/predictor.h"
 #include "evtraj/core/util/error.h"
@@ -51,6 +56,70 @@ void AppendClaims(const json& gap, const std::vector<std::pair<const char*, cons
       comparisons->push_back(Compare("recorded (k-fold): " + std::string(a) + " vs " + b, a, gap[a],
                                      b, gap[b], config));
   }
+}
+
+// Where along its track each window lies: true for the first `entry` windows of each trajectory
+// of the set (by time of their last input), false after.
+std::vector<bool> EntryWindows(const WindowSet& set, int entry) {
+  std::map<int32_t, std::vector<std::pair<int64_t, size_t>>> by_track;
+  for (size_t i = 0; i < set.size(); ++i) by_track[set.trajectory[i]].push_back({set.t_now_us[i], i});
+  std::vector<bool> out(set.size(), false);
+  for (auto& [track, windows] : by_track) {
+    std::sort(windows.begin(), windows.end());
+    for (size_t r = 0; r < windows.size() && r < static_cast<size_t>(entry); ++r)
+      out[windows[r].second] = true;
+  }
+  return out;
+}
+
+// The recorded-only and synthetic-only models' spatial errors over every (seed, fold), split
+// between the windows of each recorded track's entry (the first kEntryWindows, whose input holds
+// the hand's release and the tracker's acquisition) and the rest: where along the track the
+// synthetic models lose. Prediction only, no stage.
+constexpr int kEntryWindows = 20;
+json AlongTheTrack(const std::vector<std::unique_ptr<SeedContext>>& seeds,
+                   const std::vector<StageOutput>& synthetic_runs,
+                   const std::string& recorded_hash, const RunWindows& main,
+                   const json& per_fold) {
+  const char* models[] = {"trained_on_recorded", "trained_on_synthetic"};
+  std::map<std::string, std::array<double, 2>> squared, points;  // [model][entry?]
+  std::array<int64_t, 2> windows = {0, 0};
+  for (const json& brief : per_fold) {
+    const int k = brief["fold"].get<int>();
+    const WindowSet& test = main.recorded_folds.at(static_cast<size_t>(k)).test;
+    const std::vector<bool> entry = EntryWindows(test, kEntryWindows);
+    for (bool e : entry) ++windows[e ? 1 : 0];
+    for (size_t j = 0; j < seeds.size(); ++j) {
+      const StageOutput fold =
+          RecordedStage(seeds[j]->context, synthetic_runs[j], recorded_hash, main, k);
+      if (fold.summary.contains("skipped") || test.size() == 0) continue;
+      const Seq2SeqModel m[] = {LoadModel(fold.dir / "model"),
+                                LoadModel(synthetic_runs[j].dir / "model")};
+      for (int r = 0; r < 2; ++r) {
+        const WindowErrors e = ComputeWindowErrors(test, PredictWindows(m[r], test));
+        for (size_t w = 0; w < e.size(); ++w) {
+          squared[models[r]][entry[w] ? 1 : 0] += e.spatial_px2[w];
+          points[models[r]][entry[w] ? 1 : 0] += e.points;
+        }
+      }
+    }
+  }
+  json rmse = json::object();
+  for (const char* m : models) {
+    const auto& s = squared[m];
+    const auto& n = points[m];
+    auto root = [](double sq, double pts) { return pts > 0 ? std::sqrt(sq / pts) : NAN; };
+    rmse[m] = {{"entry", root(s[1], n[1])},
+               {"rest", root(s[0], n[0])},
+               {"all", root(s[0] + s[1], n[0] + n[1])}};
+  }
+  // the synthetic model's extra squared error, and the share of it in the entry windows
+  const double extra_entry = squared[models[1]][1] - squared[models[0]][1];
+  const double extra = extra_entry + squared[models[1]][0] - squared[models[0]][0];
+  return {{"entry_windows_per_track", kEntryWindows},
+          {"windows", {{"entry", windows[1]}, {"rest", windows[0]}}},
+          {"rmse_px", rmse},
+          {"entry_share_of_synthetic_excess", extra != 0 ? extra_entry / extra : NAN}};
 }
 
 }  // namespace
@@ -140,6 +209,8 @@ json SimToReal(const StageContext& context, const std::vector<StageOutput>& synt
   json gap = {{"label", main.run.Label()},
               {"folds", per_fold},
               {"training_seeds", config.training.AllSeeds()}};
+  if (!per_fold.empty())
+    gap["along_the_track"] = AlongTheTrack(seeds, synthetic_runs, recorded_hash, main, per_fold);
   for (auto& [model, scores] : by_model) gap[model] = CombineScores(scores, config);
   AppendClaims(gap,
                {{"ensemble_trained_on_synthetic", "trained_on_synthetic"},

@@ -212,6 +212,23 @@ void Read(const Reader& r, SimToRealResult* o, const json& raw) {
   for (const auto& [name, value] : raw.items())
     if (value.is_object() && value.contains("spatial_rmse_px"))
       Read(Reader(value, r.PathOf(name)), &o->models[name]);
+  if (r.Has("along_the_track")) {
+    const Reader t = r.Child("along_the_track");
+    AlongTheTrackResult& a = o->along_the_track;
+    t.Integer("entry_windows_per_track", &a.entry_windows_per_track);
+    t.Num("entry_share_of_synthetic_excess", &a.entry_share_of_synthetic_excess);
+    if (t.Has("windows")) {
+      t.Child("windows").Integer("entry", &a.entry_windows);
+      t.Child("windows").Integer("rest", &a.rest_windows);
+    }
+    if (t.Has("rmse_px"))
+      for (const auto& [model, parts] : t.Raw("rmse_px").items()) {
+        const Reader m(parts, t.PathOf("rmse_px/" + model));
+        m.Num("entry", &a.entry_rmse_px[model]);
+        m.Num("rest", &a.rest_rmse_px[model]);
+        m.Num("all", &a.all_rmse_px[model]);
+      }
+  }
   if (r.Has("excess_by_throw")) {
     const Reader e = r.Child("excess_by_throw");
     e.Str("a", &o->excess_by_throw.a);

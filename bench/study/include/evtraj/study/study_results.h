@@ -162,9 +162,18 @@ struct ExcessByThrowResult {
   int throws = 0;
   std::vector<ExcessRowResult> rows;  // empty: not in the results
 };
+// sim_to_real.along_the_track: the recorded-only and synthetic-only models' pooled spatial RMSE
+// on the first windows of each recorded track (its entry) and on the rest.
+struct AlongTheTrackResult {
+  int entry_windows_per_track = 0;  // 0: not in the results
+  int64_t entry_windows = 0, rest_windows = 0;
+  std::map<std::string, double> entry_rmse_px, rest_rmse_px, all_rmse_px;  // model -> px
+  double entry_share_of_synthetic_excess = NAN;
+};
 struct SimToRealResult {
   std::string label;
   ExcessByThrowResult excess_by_throw;
+  AlongTheTrackResult along_the_track;
   size_t training_seeds = 1;  // the LSTM rows' seeds (results made before seeds had them: 1)
   std::vector<SimToRealFoldResult> folds;
   std::map<std::string, ScoreResult> models;  // "trained_on_recorded", ..., "ballistic"
