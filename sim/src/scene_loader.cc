@@ -228,6 +228,7 @@ ThrowDistribution ReadThrow(Fields f) {
     x.approach_speed_fraction =
         r.Number("approach_speed_fraction", Between(0, 1),
                  "speed the ball comes in with, as a fraction of its launch speed");
+    r.Number("approach_end_speed_fraction", Between(0, 1), &x.approach_end_speed_fraction);
     x.hold_min_ms = r.Number("hold_min_ms", Between(0.001, 10'000), "shortest hold, ms");
     x.hold_max_ms = r.Number("hold_max_ms", Between(0.001, 10'000), "longest hold, ms");
     EVTRAJ_CHECK(x.hold_min_ms <= x.hold_max_ms, r.source(), ": ", r.PathOf("hold_min_ms"),

@@ -289,10 +289,17 @@ void PrependRelease(const SceneModel& scene, const ThrowState& throw_state,
       const BallThrow& b = throw_state[i];
       const Eigen::Vector3d dir =
           b.velocity_mps.norm() > 0 ? b.velocity_mps.normalized() : Eigen::Vector3d::Zero();
-      // uniform deceleration from approach_speed_mps to 0 over the approach
-      const double speed = approach_s > 0 ? b.approach_speed_mps * left_s / approach_s : 0.0;
-      rows.push_back(StateAt(scene, i, step * step_us, b.position_m - dir * (speed * left_s / 2),
-                             dir * speed, truth->rows[i].orientation));
+      // uniform deceleration from approach_speed_mps to approach_end_speed_mps over the approach
+      // (at rest while held); the distance still to go is the speed integrated over the time left
+      const double v1 = b.approach_end_speed_mps, dv = b.approach_speed_mps - v1;
+      const bool approaching = approach_s > 0 && left_s > 0;
+      const double speed = approaching ? v1 + dv * left_s / approach_s : 0.0;
+      // (to rest, v1 = 0: speed * left / 2, as the scenes made before the end speed computed it)
+      const double to_go = !approaching ? 0.0
+                           : v1 == 0    ? speed * left_s / 2
+                                        : v1 * left_s + dv * left_s * left_s / (2 * approach_s);
+      rows.push_back(StateAt(scene, i, step * step_us, b.position_m - dir * to_go, dir * speed,
+                             truth->rows[i].orientation));
     }
   }
   for (BallState& s : truth->rows) {
@@ -352,6 +359,7 @@ ThrowState DrawThrow(const SceneModel& scene, Rng& rng) {
       b.approach_us = std::llround(r.approach_ms * 1000);
       b.hold_us = held ? std::llround(hold_ms * 1000) : 0;
       b.approach_speed_mps = r.approach_speed_fraction * b.velocity_mps.norm();
+      b.approach_end_speed_mps = r.approach_end_speed_fraction * b.velocity_mps.norm();
     }
   }
   if (d.has_arc_acceleration)

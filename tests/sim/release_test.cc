@@ -85,6 +85,41 @@ TEST(Release, HoldsTheBallStillThenThrowsTheSameThrow) {
   }
 }
 
+// The hand lets go of a ball still moving: from 0.5 to 0.2 of the launch speed over 40 ms, then
+// the physics at once (no hold). Distance still to go at t: v1 (A - t) + (v0 - v1) (A - t)^2 / 2A.
+TEST(Release, AnEndSpeedSlowsTheApproachToItNotToRest) {
+  json r = Release(0, 10, 10);
+  r["approach_end_speed_fraction"] = 0.2;
+  const scene::SceneModel moving = WithRelease(r);
+  Rng a(7);
+  const ThrowState with = DrawThrow(moving, a);
+  const double v = with[0].velocity_mps.norm(), v0 = 0.5 * v, v1 = 0.2 * v, A = 0.040;
+  EXPECT_DOUBLE_EQ(with[0].approach_end_speed_mps, v1);
+  const auto& rows = SimulateThrow(moving, with).truth.rows;
+  const Eigen::Vector3d start = with[0].position_m, dir = with[0].velocity_mps.normalized();
+  for (int64_t k = 0; k < 40; ++k) {
+    const double left = A - k * 1e-3;
+    EXPECT_NEAR((start - rows[k].position_m).norm(), v1 * left + (v0 - v1) * left * left / (2 * A),
+                1e-12)
+        << k;
+    EXPECT_NEAR(rows[k].velocity_mps.norm(), v1 + (v0 - v1) * left / A, 1e-12) << k;
+    EXPECT_NEAR((start - rows[k].position_m).normalized().dot(dir), 1.0, 1e-9) << k;
+  }
+  // the approach's last step is 1 ms short of the start at about the end speed; the physics follows
+  EXPECT_NEAR((start - rows[39].position_m).norm(), v1 * 1e-3 + (v0 - v1) * 1e-6 / (2 * A), 1e-12);
+  EXPECT_EQ(rows[40].t_us, 40'000);
+  EXPECT_EQ(rows[40].position_m, start);
+  // out of range: a scene error naming the field
+  r["approach_end_speed_fraction"] = 1.5;
+  try {
+    WithRelease(r);
+    ADD_FAILURE() << "accepted an end speed fraction of 1.5";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("approach_end_speed_fraction"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Release, ItsProbabilityAndHoldsFollowTheScene) {
   const scene::SceneModel s = WithRelease(Release(0.3, 10, 500));
   Rng rng(11);

@@ -148,7 +148,9 @@ struct ThrowDistribution {
   // tracker's points spread out over the first ~50 ms of most throws, and in ~10 % of them it
   // pauses for 50-500 ms (a still ball makes no events). Every throw first approaches its start
   // position for approach_ms, decelerating uniformly from approach_speed_fraction x its launch
-  // speed to rest; with probability `probability` it then rests for a hold log-uniform in
+  // speed to approach_end_speed_fraction x it (optional, default 0: to rest; the recorded hand
+  // lets go of a ball still moving); with probability `probability` it then rests for a hold
+  // log-uniform in
   // [hold_min_ms, hold_max_ms]; the physics (Bullet) starts after that. Drawn after every other
   // number of the throw, so scenes without it draw as before.
   bool has_release = false;
@@ -156,6 +158,7 @@ struct ThrowDistribution {
     double probability = 0;
     double approach_ms = 0;
     double approach_speed_fraction = 0;
+    double approach_end_speed_fraction = 0;
     double hold_min_ms = 0;
     double hold_max_ms = 0;
   } release;

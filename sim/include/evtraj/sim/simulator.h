@@ -34,11 +34,12 @@ struct BallThrow {
   std::vector<double> arc_acceleration_mps2;
   // The release before the physics (scene.h, ThrowDistribution::release), the same for every
   // ball of a throw: the ball comes in along its launch direction for approach_us, slowing
-  // uniformly from approach_speed_mps to rest at position_m, and is held there for hold_us (0:
-  // thrown as it comes to rest). Both 0: thrown at t = 0.
+  // uniformly from approach_speed_mps to approach_end_speed_mps (0: to rest) at position_m, and
+  // is held there for hold_us (0: thrown as it arrives). Both times 0: thrown at t = 0.
   int64_t approach_us = 0;
   int64_t hold_us = 0;
   double approach_speed_mps = 0;
+  double approach_end_speed_mps = 0;
 };
 
 // Bounces drawn per ball when the scene has per-bounce distributions.
