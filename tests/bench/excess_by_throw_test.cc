@@ -124,8 +124,12 @@ TEST(ExcessByThrow, FindsTheStatisticWhoseDistanceFromTheSyntheticMedianCosts) {
   EXPECT_FALSE(jitter["value"]["associated"].get<bool>());
   EXPECT_FALSE(jitter["distance"]["associated"].get<bool>());
   EXPECT_GE(jitter["distance"]["p_holm"].get<double>(), jitter["distance"]["p"].get<double>());
-  // every throw starts at u = 300 (up to noise) and takes as long: no false association
+  // every throw takes as long: a constant statistic is no test (rho and p NaN, null once
+  // written), not p = 1
+  EXPECT_TRUE(std::isnan(row("duration")["value"]["rho"].get<double>()));
+  EXPECT_TRUE(std::isnan(row("duration")["value"]["p"].get<double>()));
   EXPECT_FALSE(row("duration")["value"]["associated"].get<bool>());
+  EXPECT_EQ(row("duration")["value"]["throws"], 39);
   // deterministic
   EXPECT_EQ(ExcessByThrowJson(synthetic, recorded, excess, "A", "B", o).dump(), e.dump());
   EXPECT_THROW(ExcessByThrowJson(synthetic, recorded, {1, 2}, "A", "B", o), Error);
