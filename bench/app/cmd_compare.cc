@@ -70,8 +70,9 @@ void PrintByThrow(const CompareArgs& a, const nlohmann::json& sa, const nlohmann
   if (!a.by_throw_out.empty()) WriteFileAtomic(a.by_throw_out, t.dump(1) + "\n");
   std::printf("log(A / B) per throw over %d throws, Spearman rho [95 %% interval], Holm p:\n\n",
               t["throws"].get<int>());
-  std::printf("| statistic | throws | rho of the value | p | rho of the distance from the "
-              "synthetic median | p |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "| statistic | throws | rho of the value | p | rho of the distance from the "
+      "synthetic median | p |\n|---|---|---|---|---|---|\n");
   auto cell = [](const nlohmann::json& x) {
     if (x["rho"].is_null()) return std::string("– | –");
     return Fmt(x["rho"]) + " [" + Fmt(x["ci_low"]) + ", " + Fmt(x["ci_high"]) + "] | " +

@@ -75,7 +75,8 @@ Track Throw(double v0, double sigma, Rng& rng) {
   Track out;
   double v = v0, w = 0;
   for (int k = 0; 300 - 380 * k * 0.004 >= 0; ++k) {
-    out.push_back({k * 4000, 300 - 380 * k * 0.004 + sigma * rng.Normal(), v + sigma * rng.Normal()});
+    out.push_back(
+        {k * 4000, 300 - 380 * k * 0.004 + sigma * rng.Normal(), v + sigma * rng.Normal()});
     w += 2300 * 0.004;
     v += w * 0.004;
     if (v > 138) {
@@ -142,7 +143,7 @@ TEST(LogRatioPerThrow, DividesTheThrowsRmseAndLeavesTheUnscoredNaN) {
   EXPECT_NEAR(r[0], std::log(2.0), 1e-12);
   EXPECT_NEAR(r[1], 0, 1e-12);
   EXPECT_NEAR(r[2], std::log(0.5), 1e-12);
-  EXPECT_TRUE(std::isnan(r[3]));  // throw 3 was not scored
+  EXPECT_TRUE(std::isnan(r[3]));                   // throw 3 was not scored
   EXPECT_THROW(LogRatioPerThrow(a, b, 2), Error);  // id 2 outside two tracks
 }
 

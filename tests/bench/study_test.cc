@@ -310,10 +310,9 @@ TEST(Study, RecordedTrajectoriesGiveTheSimToRealGapAndTheShapeComparison) {
   double points = 0;  // every (seed, fold) evaluation's predicted points: windows x w_out x seeds
   for (const json& n : g2["trained_on_recorded"]["per_throw"]["spatial"]["points"])
     points += n.get<double>();
-  EXPECT_DOUBLE_EQ(
-      points, static_cast<double>(along["windows"]["entry"].get<int64_t>() +
-                                  along["windows"]["rest"].get<int64_t>()) *
-                  two["config"]["windows"]["w_out"].get<double>() * 2);
+  EXPECT_DOUBLE_EQ(points, static_cast<double>(along["windows"]["entry"].get<int64_t>() +
+                                               along["windows"]["rest"].get<int64_t>()) *
+                               two["config"]["windows"]["w_out"].get<double>() * 2);
   EXPECT_GT(along["windows"]["entry"].get<int64_t>(), 0);
   for (const char* row : {"trained_on_recorded", "trained_on_synthetic"}) {
     EXPECT_NEAR(along["rmse_px"][row]["all"].get<double>(),

@@ -74,9 +74,8 @@ double MedianOrNaN(std::vector<double> v) {
 }
 
 json AssociationJson(const RankAssociation& r, double p_holm, double alpha) {
-  return {{"rho", r.rho},   {"ci_low", r.ci_low}, {"ci_high", r.ci_high},
-          {"p", r.p},       {"p_holm", p_holm},   {"associated", p_holm < alpha},
-          {"throws", r.n}};
+  return {{"rho", r.rho},     {"ci_low", r.ci_low},           {"ci_high", r.ci_high}, {"p", r.p},
+          {"p_holm", p_holm}, {"associated", p_holm < alpha}, {"throws", r.n}};
 }
 
 }  // namespace
@@ -87,8 +86,7 @@ void ThrowExcessOptions::Validate() const {
                ": expected in (0, 1)");
   EVTRAJ_CHECK(alpha > 0 && alpha < 1, "ThrowExcessOptions.alpha = ", alpha,
                ": expected in (0, 1)");
-  EVTRAJ_CHECK(min_points >= 3, "ThrowExcessOptions.min_points = ", min_points,
-               ": expected >= 3");
+  EVTRAJ_CHECK(min_points >= 3, "ThrowExcessOptions.min_points = ", min_points, ": expected >= 3");
 }
 
 double SpearmanRho(const std::vector<double>& x, const std::vector<double>& y) {
@@ -229,8 +227,8 @@ json ExcessByThrowJson(const std::vector<Track>& synthetic, const std::vector<Tr
                     {"synthetic_median", medians[k]},
                     {"value", AssociationJson(value[k], holm[2 * k], o.alpha)},
                     {"distance", AssociationJson(distance[k], holm[2 * k + 1], o.alpha)}});
-  const auto scored = std::count_if(excess.begin(), excess.end(),
-                                    [](double x) { return std::isfinite(x); });
+  const auto scored =
+      std::count_if(excess.begin(), excess.end(), [](double x) { return std::isfinite(x); });
   return {{"a", a}, {"b", b}, {"throws", scored}, {"rows", rows}};
 }
 

@@ -693,15 +693,15 @@ json DiagnoseArcHalves(const Sets& s, const FidelityDiagnosisOptions& o) {
   const double proportion = std::abs(horizontal.difference) > 0
                                 ? std::abs(vertical.difference / horizontal.difference)
                                 : kNaN;
-  std::string text = Clause("falling / rising gravity", vertical, "") + "; " +
-                     Clause("horizontal speed", horizontal, "") +
-                     (Differs(horizontal, o.alpha) ? "" : ", which matches") +
-                     (std::isfinite(proportion)
-                          ? ": the vertical ratio differs " + F(proportion, 1) +
-                                " times as much as the horizontal one"
-                          : std::string()) +
-                     " (drag and motion in depth lower both about alike, a tracker mean biased "
-                     "along the motion the vertical most)";
+  std::string text =
+      Clause("falling / rising gravity", vertical, "") + "; " +
+      Clause("horizontal speed", horizontal, "") +
+      (Differs(horizontal, o.alpha) ? "" : ", which matches") +
+      (std::isfinite(proportion) ? ": the vertical ratio differs " + F(proportion, 1) +
+                                       " times as much as the horizontal one"
+                                 : std::string()) +
+      " (drag and motion in depth lower both about alike, a tracker mean biased "
+      "along the motion the vertical most)";
   if (std::isfinite(covary.rho) && covary.p < o.alpha)
     text += "; across the recorded arcs the two co-vary (Spearman rho " + F(covary.rho) + " [" +
             F(covary.ci_low) + ", " + F(covary.ci_high) + "])";

@@ -561,9 +561,9 @@ void AlongTheTrackMarkdown(const AlongTheTrackResult& a, std::ostringstream& md)
      << "Share of the synthetic-only model's extra squared error in the entry windows: "
      << Fmt(100 * a.entry_share_of_synthetic_excess, 0) << " %.\n\n"
      << "| model | entry | rest | all |\n|---|---|---|---|\n";
-  for (const auto& [model, name] : {std::pair<const char*, const char*>{"trained_on_recorded",
-                                                                        "trained on recorded"},
-                                    {"trained_on_synthetic", "trained on synthetic"}}) {
+  for (const auto& [model, name] :
+       {std::pair<const char*, const char*>{"trained_on_recorded", "trained on recorded"},
+        {"trained_on_synthetic", "trained on synthetic"}}) {
     if (!a.entry_rmse_px.count(model)) continue;
     md << "| " << name << " | " << Fmt(a.entry_rmse_px.at(model)) << " | "
        << Fmt(a.rest_rmse_px.at(model)) << " | " << Fmt(a.all_rmse_px.at(model)) << " |\n";
@@ -598,8 +598,7 @@ void ExcessByThrowMarkdown(const BenchConfig& config, const ExcessByThrowResult&
     md << "| " << row.statistic << (row.unit.empty() ? "" : " (" + row.unit + ")") << " | "
        << row.value.throws << " | "
        << (std::isfinite(row.synthetic_median) ? Fmt(row.synthetic_median, 3) : "–") << " | "
-       << cell(row.value)
-       << " | " << cell(row.distance) << " |\n";
+       << cell(row.value) << " | " << cell(row.distance) << " |\n";
   md << "\n";
 }
 

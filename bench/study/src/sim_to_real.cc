@@ -62,7 +62,8 @@ void AppendClaims(const json& gap, const std::vector<std::pair<const char*, cons
 // of the set (by time of their last input), false after.
 std::vector<bool> EntryWindows(const WindowSet& set, int entry) {
   std::map<int32_t, std::vector<std::pair<int64_t, size_t>>> by_track;
-  for (size_t i = 0; i < set.size(); ++i) by_track[set.trajectory[i]].push_back({set.t_now_us[i], i});
+  for (size_t i = 0; i < set.size(); ++i)
+    by_track[set.trajectory[i]].push_back({set.t_now_us[i], i});
   std::vector<bool> out(set.size(), false);
   for (auto& [track, windows] : by_track) {
     std::sort(windows.begin(), windows.end());
@@ -78,9 +79,8 @@ std::vector<bool> EntryWindows(const WindowSet& set, int entry) {
 // synthetic models lose. Prediction only, no stage.
 constexpr int kEntryWindows = 20;
 json AlongTheTrack(const std::vector<std::unique_ptr<SeedContext>>& seeds,
-                   const std::vector<StageOutput>& synthetic_runs,
-                   const std::string& recorded_hash, const RunWindows& main,
-                   const json& per_fold) {
+                   const std::vector<StageOutput>& synthetic_runs, const std::string& recorded_hash,
+                   const RunWindows& main, const json& per_fold) {
   const char* models[] = {"trained_on_recorded", "trained_on_synthetic"};
   std::map<std::string, std::array<double, 2>> squared, points;  // [model][entry?]
   std::array<int64_t, 2> windows = {0, 0};
