@@ -82,8 +82,10 @@ json AlongTheTrack(const std::vector<std::unique_ptr<SeedContext>>& seeds,
                    const std::vector<StageOutput>& synthetic_runs, const std::string& recorded_hash,
                    const RunWindows& main, const json& per_fold) {
   const char* models[] = {"trained_on_recorded", "trained_on_synthetic"};
-  std::map<std::string, std::array<double, 2>> squared, points;  // [model][entry?]
+  std::array<std::array<double, 2>, 2> squared{}, points{};  // [model][entry?]
   std::array<int64_t, 2> windows = {0, 0};
+  std::vector<Seq2SeqModel> synthetic;  // each seed's, the same on every fold
+  for (const StageOutput& s : synthetic_runs) synthetic.push_back(LoadModel(s.dir / "model"));
   for (const json& brief : per_fold) {
     const int k = brief["fold"].get<int>();
     const WindowSet& test = main.recorded_folds.at(static_cast<size_t>(k)).test;
@@ -93,29 +95,29 @@ json AlongTheTrack(const std::vector<std::unique_ptr<SeedContext>>& seeds,
       const StageOutput fold =
           RecordedStage(seeds[j]->context, synthetic_runs[j], recorded_hash, main, k);
       if (fold.summary.contains("skipped") || test.size() == 0) continue;
-      const Seq2SeqModel m[] = {LoadModel(fold.dir / "model"),
-                                LoadModel(synthetic_runs[j].dir / "model")};
+      const Seq2SeqModel recorded_only = LoadModel(fold.dir / "model");
+      const Seq2SeqModel* m[] = {&recorded_only, &synthetic[j]};
       for (int r = 0; r < 2; ++r) {
-        const WindowErrors e = ComputeWindowErrors(test, PredictWindows(m[r], test));
+        const WindowErrors e = ComputeWindowErrors(test, PredictWindows(*m[r], test));
         for (size_t w = 0; w < e.size(); ++w) {
-          squared[models[r]][entry[w] ? 1 : 0] += e.spatial_px2[w];
-          points[models[r]][entry[w] ? 1 : 0] += e.points;
+          squared[r][entry[w] ? 1 : 0] += e.spatial_px2[w];
+          points[r][entry[w] ? 1 : 0] += e.points;
         }
       }
     }
   }
   json rmse = json::object();
-  for (const char* m : models) {
-    const auto& s = squared[m];
-    const auto& n = points[m];
+  for (int r = 0; r < 2; ++r) {
+    const auto& s = squared[r];
+    const auto& n = points[r];
     auto root = [](double sq, double pts) { return pts > 0 ? std::sqrt(sq / pts) : NAN; };
-    rmse[m] = {{"entry", root(s[1], n[1])},
-               {"rest", root(s[0], n[0])},
-               {"all", root(s[0] + s[1], n[0] + n[1])}};
+    rmse[models[r]] = {{"entry", root(s[1], n[1])},
+                       {"rest", root(s[0], n[0])},
+                       {"all", root(s[0] + s[1], n[0] + n[1])}};
   }
   // the synthetic model's extra squared error, and the share of it in the entry windows
-  const double extra_entry = squared[models[1]][1] - squared[models[0]][1];
-  const double extra = extra_entry + squared[models[1]][0] - squared[models[0]][0];
+  const double extra_entry = squared[1][1] - squared[0][1];
+  const double extra = extra_entry + squared[1][0] - squared[0][0];
   return {{"entry_windows_per_track", kEntryWindows},
           {"windows", {{"entry", windows[1]}, {"rest", windows[0]}}},
           {"rmse_px", rmse},
